@@ -204,3 +204,25 @@ def test_single_blank_rows_with_a_decimal_comma(tmp_path):
     rec = load_record(p, decimal=",")
     np.testing.assert_array_equal(rec.time, [0.0, 0.1, 0.2])
     np.testing.assert_array_equal(rec["N"], [3.5, 3.6, 3.7])
+
+
+@pytest.mark.parametrize("sep", [",", " "])
+def test_missing_value_words_are_read_after_the_fast_parse(tmp_path, sep):
+    # the fast parse matches only empty cells (and reads nan/NaN/-nan itself); a word such as
+    # NA or null makes it fail and the table is read again with every missing-value word
+    from pmmkit.io import load_record
+
+    rows = ["time Fx Fy Mz".replace(" ", sep)]
+    bad = {5: (1, "NA"), 7: (2, "null"), 9: (3, "-nan"), 11: (1, "N/A"), 13: (2, "NaN")}
+    for i in range(20):
+        v = [f"{0.1 * i:.2f}", str(i), str(2 * i), str(3 * i)]
+        if i in bad:
+            v[bad[i][0]] = bad[i][1]
+        rows.append(sep.join(v))
+    p = tmp_path / "run.csv"
+    p.write_text("\n".join(rows) + "\n")
+    rec = load_record(p, channels={"time": "time", "X": "Fx", "Y": "Fy", "N": "Mz"})
+    keep = [i for i in range(20) if i not in bad]
+    np.testing.assert_allclose(rec.time, 0.1 * np.array(keep))
+    np.testing.assert_array_equal(rec["Y"], 2.0 * np.array(keep))
+    assert any("5 row(s) with a missing" in n for n in rec.provenance.notes)

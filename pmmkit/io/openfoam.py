@@ -223,7 +223,8 @@ def parse_dat(path: Path, *, kind: str) -> DatFile:
     table._body_offset = body_off
     # "# Time" header lines after the data began: files concatenated after a restart.
     later = []
-    if buf.find(b"#", body_off) >= 0:
+    table._comment_at = buf.find(b"#", body_off)  # (the table need not look again)
+    if table._comment_at >= 0:
         starts, kinds = line_classes(buf)
         later = [int(starts[i]) for i in np.flatnonzero(kinds == 1)
                  if starts[i] > body_off

@@ -216,6 +216,8 @@ class TextTable:
     _direct: str | None = None  # blank the parser splits at (whitespace tables, fast path)
     _exact_blanks: bool = False
     _points: bool = False  # decimal commas made points by the exact blank conversion
+    _all_nulls: bool = False  # match every word of NULL_VALUES (after a failed fast parse)
+    _comment_at: int | None = None  # offset of the first "#" at or after the body, -1: none
 
     # -- construction ----------------------------------------------------------------
     @classmethod
@@ -383,7 +385,10 @@ class TextTable:
                 e = nl[np.searchsorted(nl, s)] + 1 if np.searchsorted(nl, s) < nl.size else len(a)
                 keep[s:e] = False
             body = a[self._body_offset:][keep[self._body_offset:]].tobytes()
-        if self._buf.find(b"#", self._body_offset) >= 0:
+        at = self._comment_at
+        if at is None:
+            at = self._buf.find(b"#", self._body_offset)
+        if at >= 0:
             body = re.sub(rb"(?m)^[ \t]*#[^\n]*(?:\n|$)", b"", body)
         self._direct = None
         if self.delimiter is None:
@@ -451,27 +456,36 @@ class TextTable:
                      not self._points else {})
             po = pacsv.ParseOptions(delimiter=self.arrow_delimiter, quote_char='"',
                                     ignore_empty_lines=True)
-            # splitting at single blanks, an empty cell means a doubled blank: not a NaN
-            nulls = NULL_VALUES if self._direct is None else [v for v in NULL_VALUES if v]
+            # splitting at single blanks, an empty cell means a doubled blank: not a NaN.
+            # The parser reads nan/NaN/-nan/inf itself; the missing-value words are only
+            # matched (a lookup per cell, ~10 % of the parse) after a failure without them.
+            nulls = NULL_VALUES if self._all_nulls else [""]
+            if self._direct is not None:
+                nulls = [v for v in nulls if v]
             co = pacsv.ConvertOptions(column_types={c: pa.float64() for c in cols},
                                       include_columns=cols, null_values=nulls,
                                       strings_can_be_null=True, quoted_strings_can_be_null=True,
                                       **extra)
             return body, po, co
 
-        for attempt in (0, 1, 2):
+        attempt = 0
+        while True:
             body, po, co = options()
             try:
                 tbl = pacsv.read_csv(pa.BufferReader(pa.py_buffer(body)),
                                      read_options=ro, parse_options=po, convert_options=co)
                 break
             except (pa.ArrowInvalid, pa.ArrowTypeError) as exc:
+                if not self._all_nulls:  # a missing-value word (NA, null, ...): read again
+                    self._all_nulls = True
+                    continue
                 if self._direct is not None:  # the exact blank conversion, then as before
                     self._exact_blanks, self._body = True, None
                     continue
                 # Optimistic fast path: lines of blanks are rare, so they are only looked for
                 # (and removed) after a failure.
-                if attempt < 2 and (self._find_repeats() | self._drop_blank_lines()):
+                attempt += 1
+                if attempt < 3 and (self._find_repeats() | self._drop_blank_lines()):
                     continue
                 self._diagnose(cols, exc)
                 raise  # _diagnose always raises

@@ -206,21 +206,31 @@ def harmonic_rows(t: np.ndarray, omega: float, n_harmonics: int, t0: float = 0.0
         else:
             ph = omega * (t - t0)
             c1, s1 = np.cos(ph, out=R[1]), np.sin(ph, out=R[2])
-        tmp = np.empty(n)
-        for k in range(1, n_harmonics):
-            c, s_ = R[2 * k - 1], R[2 * k]
-            co, so = R[2 * k + 1], R[2 * k + 2]
-            np.multiply(c, c1, out=co)
-            np.multiply(s_, s1, out=tmp)
-            co -= tmp
-            np.multiply(c, s1, out=so)
-            np.multiply(s_, c1, out=tmp)
-            so += tmp
+        rotate_harmonics(R[1::2][:n_harmonics], R[2::2][:n_harmonics])
     for j, W in enumerate(extra.values()):
         ph = W * t
         np.cos(ph, out=R[1 + 2 * n_harmonics + 2 * j])
         np.sin(ph, out=R[2 + 2 * n_harmonics + 2 * j])
     return R, harmonic_names(n_harmonics, list(extra))
+
+
+def rotate_harmonics(cos_rows, sin_rows) -> None:
+    """Fill harmonics 2..K from the first: ``cos_rows[k-1], sin_rows[k-1]`` = cos, sin of
+    k w tau, given cos_rows[0], sin_rows[0] (complex multiplication by e^{i w tau}, in place).
+
+    The rounding error grows like k eps.
+    """
+    c1, s1 = cos_rows[0], sin_rows[0]
+    tmp = np.empty_like(c1)
+    for k in range(1, len(cos_rows)):
+        c, s_ = cos_rows[k - 1], sin_rows[k - 1]
+        co, so = cos_rows[k], sin_rows[k]
+        np.multiply(c, c1, out=co)
+        np.multiply(s_, s1, out=tmp)
+        co -= tmp
+        np.multiply(c, s1, out=so)
+        np.multiply(s_, c1, out=tmp)
+        so += tmp
 
 
 class HarmonicFit(LinearFit):

@@ -255,18 +255,24 @@ class _Basis:
     The regressors are stored as contiguous rows R (2 + 2K, n): 1, t - t_mid, cos(k w tau)
     (k = 1..K), sin(k w tau) (k = 1..K)."""
 
-    def __init__(self, t, w, omega, t0, n_harm):
-        from pmmkit.harmonics import harmonic_rows
+    def __init__(self, t, w, omega, t0, n_harm, trig=None):
+        from pmmkit.harmonics import rotate_harmonics
 
         self.n = n_harm
         self.kw = omega * np.arange(1, n_harm + 1)
         n = t.size
-        H, _ = harmonic_rows(t, omega, n_harm, t0)  # 1, cos1, sin1, cos2, sin2, ...
         R = np.empty((2 + 2 * n_harm, n))
         R[0] = 1.0
         np.subtract(t, 0.5 * (t[0] + t[-1]), out=R[1])
-        R[2:2 + n_harm] = H[1::2]
-        R[2 + n_harm:] = H[2::2]
+        if n_harm:
+            C, S = R[2:2 + n_harm], R[2 + n_harm:]
+            if trig is not None and trig[0] == (omega, t0) and trig[1].shape == t.shape:
+                C[0], S[0] = trig[1], trig[2]  # the nominal motion's cos, sin of w (t - t0)
+            else:
+                ph = omega * (t - t0)
+                np.cos(ph, out=C[0])
+                np.sin(ph, out=S[0])
+            rotate_harmonics(C, S)  # (as harmonic_rows: the same numbers)
         self.R = R
         self.tc = R[1]
         self.w = w
@@ -288,13 +294,20 @@ class _SmoothFit:
         self.coef = coef
         n = basis.n
         self.a, self.bs = coef[2:2 + n], coef[2 + n:2 + 2 * n]
-        resid = y - matmul_cols(coef[None, :], basis.R)[0]
-        w = basis.w
-        wsum = basis.wsum
-        self.resid_rms = math.sqrt(dot(w, resid * resid) / wsum)
-        ym = dot(w, y) / wsum
-        dev = y - ym
-        self.signal_rms = math.sqrt(dot(w, dev * dev) / wsum)
+        self.y = y
+
+    @property
+    def resid_rms(self) -> float:
+        """Weighted RMS of the channel minus its fit (same units)."""
+        resid = self.y - matmul_cols(self.coef[None, :], self.b.R)[0]
+        return math.sqrt(dot(self.b.w, resid * resid) / self.b.wsum)
+
+    @property
+    def signal_rms(self) -> float:
+        """Weighted RMS of the channel about its mean."""
+        w, wsum = self.b.w, self.b.wsum
+        dev = self.y - dot(w, self.y) / wsum
+        return math.sqrt(dot(w, dev * dev) / wsum)
 
     def _row(self, order: int) -> np.ndarray:
         """Coefficients on the basis rows of the value or a time derivative."""
@@ -393,19 +406,20 @@ def measured_motion(kind: str, t: np.ndarray, channels: Mapping[str, np.ndarray]
     key_channel = {"pure_sway": ("y", "v"), "pure_yaw": ("psi", "r"),
                    "yaw_drift": ("psi", "r")}.get(kind, ())
 
-    basis = _Basis(t, w, omega if periodic else 1.0, t0, n_harm if periodic else 0)
+    basis = _Basis(t, w, omega if periodic else 1.0, t0, n_harm if periodic else 0,
+                   trig=nom.__dict__.get("_trig"))
 
     def smooth(name):
         y = np.asarray(channels[name], dtype=float)
         f = basis.fit(y)
         if periodic:
-            if (name in key_channel and f.signal_rms > 0
-                    and f.resid_rms > PERIODICITY_TOLERANCE * f.signal_rms):
+            sig = f.signal_rms if name in key_channel else 0.0
+            if sig > 0 and f.resid_rms > PERIODICITY_TOLERANCE * sig:
                 wm = _dominant_frequency(t, y, omega)
                 raise InputError(
                     f"{pre}the measured motion channel {name!r} does not repeat at omega = "
                     f"{omega:.5g} rad/s (a periodic fit leaves "
-                    f"{100 * f.resid_rms / f.signal_rms:.1f} % of it unexplained; its dominant "
+                    f"{100 * f.resid_rms / sig:.1f} % of it unexplained; its dominant "
                     f"frequency is {wm:.4g} rad/s): check "
                     "omega/period of the run", key="omega")
         return f

@@ -226,3 +226,36 @@ def test_missing_value_words_are_read_after_the_fast_parse(tmp_path, sep):
     np.testing.assert_allclose(rec.time, 0.1 * np.array(keep))
     np.testing.assert_array_equal(rec["Y"], 2.0 * np.array(keep))
     assert any("5 row(s) with a missing" in n for n in rec.provenance.notes)
+
+
+def _mser_start_by_bincount(t, channels, n_bins=100):
+    """The MSER start as first written (every sample's bin by searchsorted, bincount sums)."""
+    nb = int(min(n_bins, max(t.size // 5, 10)))
+    edges = np.linspace(t[0], t[-1], nb + 1)
+    idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, nb - 1)
+    w = np.gradient(t)
+    cnt = np.bincount(idx, weights=w, minlength=nb)
+    best = 0
+    for y in channels:
+        b = np.bincount(idx, weights=w * y, minlength=nb) / np.where(cnt > 0, cnt, 1.0)
+        s1 = np.cumsum(b[::-1])[::-1]
+        s2 = np.cumsum((b * b)[::-1])[::-1]
+        m = nb - np.arange(nb)
+        stat = (s2 - s1 * s1 / m) / m ** 2
+        best = max(best, int(np.argmin(stat[: nb // 2 + 1])))
+    return float(edges[best])
+
+
+def test_mser_start_by_segments_equals_the_bincount_version():
+    from pmmkit.derivatives.runs import _mser_start
+
+    rng = np.random.default_rng(1)
+    for k in range(150):
+        n = int(rng.integers(20, 5000))
+        t = np.cumsum(rng.exponential(1.0, n)) if k % 3 else np.arange(n) * 0.1
+        if k % 5 == 0:  # a burst of samples: empty bins
+            t[n // 3:n // 3 + n // 4] = np.linspace(t[n // 3], t[n // 3] + 1e-3, n // 4)
+        t = np.unique(t)
+        y = [np.exp(-t / t[-1] * rng.uniform(1, 20)) * rng.normal()
+             + 0.1 * rng.normal(size=t.size) for _ in range(3)]
+        assert _mser_start(t, y) == _mser_start_by_bincount(t, y)

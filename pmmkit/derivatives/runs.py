@@ -206,12 +206,21 @@ def _mser_start(t: np.ndarray, channels: list[np.ndarray], n_bins: int = 100) ->
     """
     nb = int(min(n_bins, max(t.size // 5, 10)))
     edges = np.linspace(t[0], t[-1], nb + 1)
-    idx = np.clip(np.searchsorted(edges, t, side="right") - 1, 0, nb - 1)
+    # bin j holds edges[j] <= t < edges[j+1] (the last sample in the last bin): contiguous
+    # runs of samples, summed by segment (an empty bin sums to 0)
+    starts = np.searchsorted(t, edges[:-1], side="left")
+    starts[0] = 0
+    filled = np.diff(np.append(starts, t.size)) > 0
+    starts = np.minimum(starts, t.size - 1)
+
+    def bin_sums(a):
+        return np.where(filled, np.add.reduceat(a, starts), 0.0)
+
     w = np.gradient(t)
-    cnt = np.bincount(idx, weights=w, minlength=nb)
+    cnt = bin_sums(w)
     best = 0
     for y in channels:
-        b = np.bincount(idx, weights=w * y, minlength=nb) / np.where(cnt > 0, cnt, 1.0)
+        b = bin_sums(w * y) / np.where(cnt > 0, cnt, 1.0)
         # suffix sums for sum_{i>=d} b_i and b_i^2
         s1 = np.cumsum(b[::-1])[::-1]
         s2 = np.cumsum((b * b)[::-1])[::-1]

@@ -557,7 +557,8 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
                          f"collinear over the analysis window (condition number {cond:.3g}); "
                          "the data cannot separate them")
     XT = rows[:p]
-    E = rows[p:] - matmul_cols(B.T, XT)  # residual rows (m, n)
+    E = matmul_cols(-B.T, XT)  # residual rows (m, n), in place of the fitted values
+    E += rows[p:]
     wsum = float(w.sum())
 
     # per-cycle fits from the per-cycle Grams (a loop over cycles, not samples)
@@ -589,7 +590,8 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
         den, lag1 = dot(es, es), dot(es[1:], es[:-1])
         L = _andrews_lags(n, den, lag1) if maxlags is None else int(maxlags)
         sums.append((den, lag1, L))
-    meats = _hac_meats_rows(XT, E * w, [L for _, _, L in sums])
+    E *= w  # (the residuals are not needed any more: the scores' weights w e, in place)
+    meats = _hac_meats_rows(XT, E, [L for _, _, L in sums])
     fits = []
     for j, ch in enumerate(channels):
         den, lag1, L = sums[j]  # den = sum w e^2: the residual RMS

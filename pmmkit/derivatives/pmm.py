@@ -249,6 +249,9 @@ def analyse_pmm_run(prep: PreparedRun, *, n_harmonics: int = DEFAULT_HARMONICS,
         else:  # (the window holds every prepared sample, but be safe)
             wave_rows = [f(W * prep.t) for W in prep.extra.values() for f in (np.cos, np.sin)]
         wave_names = [n for lab in prep.extra for n in (f"{lab}_cos", f"{lab}_sin")]
+        # the harmonic fit's trapezoid weights, when it had the same samples and window
+        same = H.shape[1] == prep.t.size and (win.t_a, win.t_b) == tuple(prep.window)
+        td_weights = w if same else None
         Fprime = prep.prime_forces()
         # Y and N share the force model's regressors: one fit of both channels
         for chs in (("X",), ("Y", "N")):
@@ -261,7 +264,7 @@ def analyse_pmm_run(prep: PreparedRun, *, n_harmonics: int = DEFAULT_HARMONICS,
             for i, ch in enumerate(chs):
                 rows[p + i] = Fprime[ch]
             tds = fit_rows(prep.t, rows, p, names + wave_names, window=prep.window,
-                           cycle_edges=prep.edges, channels=chs,
+                           cycle_edges=prep.edges, channels=chs, weights=td_weights,
                            what=f"{pre}: time-domain fit of {' and '.join(chs)}")
             for ch, fit in zip(chs, tds):
                 if ch != chs[0]:

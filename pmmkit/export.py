@@ -22,7 +22,7 @@ from pmmkit.derivatives.results import DERIVATIVE_COLUMNS
 from pmmkit.errors import InputError
 
 __all__ = ["DERIVATIVE_COLUMNS", "UNITS_SYSTEM", "check_derivative_frame", "to_csv",
-           "to_markdown", "to_latex", "latex_name", "to_json", "json_ready", "write_derivative_tables",
+           "to_markdown", "runs_markdown", "to_latex", "latex_name", "to_json", "json_ready", "write_derivative_tables",
            "read_derivatives_csv"]
 
 UNITS_SYSTEM = "SNAME L^2 prime (forces / 0.5 rho L^2 U^2, moments / 0.5 rho L^3 U^2)"
@@ -62,6 +62,69 @@ def to_markdown(frame: pd.DataFrame, title: str | None = None) -> str:
                      f"[{_sig(r.ci_low)}, {_sig(r.ci_high)}] | {r.source} | {r.runs} |")
     lines += ["", f"Values in the {UNITS_SYSTEM} system."]
     return "\n".join(lines) + "\n"
+
+
+_KIND_TITLES = {"static_drift": "Static drift", "static_rudder": "Static rudder",
+                "circular_motion": "Circular motion", "pure_sway": "Pure sway",
+                "pure_yaw": "Pure yaw", "yaw_drift": "Yaw with drift"}
+
+
+def runs_markdown(runs) -> str:
+    """Markdown tables of the run-level results, one table per test kind.
+
+    Static runs: the prime states v' = v/U, r' = rL/U, delta (deg) and the mean X', Y', N'.
+    PMM runs: the reduced frequency w' = wL/U, the prime amplitude (va' = va/U for pure sway,
+    ra' = ra L/U for the yaw tests), the mean v',
+    the method and every run-level coefficient with its standard error in parentheses, so a
+    frequency or amplitude dependence shows run by run.
+
+    Parameters
+    ----------
+    runs : iterable of RunResult
+    """
+    by_kind: dict[str, list] = {}
+    for r in runs:
+        by_kind.setdefault(r.kind, []).append(r)
+    lines: list[str] = []
+    for kind in _KIND_TITLES:
+        group = by_kind.get(kind)
+        if not group:
+            continue
+        periodic = group[0].omega is not None
+        names: list[tuple[str, str]] = []  # (channel, coefficient), in first-seen order
+        for r in group:
+            for ch, est in r.coefficients.items():
+                for n in est.names:
+                    if (ch, n) not in names:
+                        names.append((ch, n))
+        shown = [f"{n if n != 'mean' else ch + chr(39)}" for ch, n in names]
+        if periodic:
+            head = ["run", "w'", "va'" if kind == "pure_sway" else "ra'", "v'", "method"] + shown
+        else:
+            head = ["run", "v'", "r'", "delta (deg)"] + shown
+        lines += [f"### {_KIND_TITLES[kind]}", "", "| " + " | ".join(head) + " |",
+                  "|---|" + "---:|" * (len(head) - 1)]
+        for r in group:
+            st = r.states
+            if periodic:
+                amp = st.get("va", st.get("ra"))
+                cells = [r.label, _sig(r.omega_prime), _sig(amp), _sig(st.get("v")), r.method]
+            else:
+                d = st.get("d")
+                cells = [r.label, _sig(st.get("v")), _sig(st.get("r")),
+                         _sig(None if d is None else math.degrees(d))]
+            for ch, n in names:
+                est = r.coefficients.get(ch)
+                if est is None or n not in est.names:
+                    cells.append("-")
+                else:
+                    cells.append(f"{_sig(est.value(n))} ({_sig(est.error(n), 2)})")
+            lines.append("| " + " | ".join(cells) + " |")
+        lines.append("")
+    if not lines:
+        return ""
+    return "\n".join(["## Runs", "", "Run-level results (prime; standard errors in "
+                       "parentheses).", ""] + lines)
 
 
 def latex_name(name: str) -> str:
@@ -125,14 +188,21 @@ def to_json(frame: pd.DataFrame, meta: Mapping | None = None) -> str:
 
 
 def write_derivative_tables(directory: str | Path, frame: pd.DataFrame,
-                            meta: Mapping | None = None, title: str | None = None) -> list[Path]:
+                            meta: Mapping | None = None, title: str | None = None,
+                            runs=()) -> list[Path]:
     """Write derivatives.csv, .json, .md and .tex into ``directory`` (which must exist).
 
-    Use inside :func:`pmmkit.outputs.atomic_directory` so that a failure writes nothing.
+    ``runs`` (RunResult objects) add the run-level tables of :func:`runs_markdown` to the
+    Markdown file. Use inside :func:`pmmkit.outputs.atomic_directory` so that a failure writes
+    nothing.
     """
     d = Path(directory)
+    md = to_markdown(frame, title)
+    per_run = runs_markdown(runs)
+    if per_run:
+        md += "\n" + per_run
     files = {"derivatives.csv": to_csv(frame), "derivatives.json": to_json(frame, meta),
-             "derivatives.md": to_markdown(frame, title), "derivatives.tex": to_latex(frame, title)}
+             "derivatives.md": md, "derivatives.tex": to_latex(frame, title)}
     paths = []
     for name, text in files.items():
         p = d / name

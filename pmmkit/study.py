@@ -194,7 +194,8 @@ class CampaignAnalysis:
         d = Path(directory)
         paths = write_derivative_tables(d, self.to_frame(), self.meta(),
                                         title=f"{self.campaign.ship.name}: "
-                                              f"{self.campaign.condition.name}")
+                                              f"{self.campaign.condition.name}",
+                                        runs=self.results.runs)
         if plots:
             paths += self.plot(d / "plots")
         return paths

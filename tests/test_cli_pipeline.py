@@ -34,10 +34,41 @@ def test_analyze_writes_tables(analysed):
     run = next(r for r in doc["runs"] if r["label"] == "sway_30cm")
     assert run["layout"] == "delimited" and run["periods_used"] == 4
     assert run["motion_source"] == "measured"
-    assert (analysed / "derivatives.md").read_text().count("| Yv |") == 3
+    combined = (analysed / "derivatives.md").read_text().split("## Runs")[0]
+    assert combined.count("| Yv |") == 3
     assert r"\begin{tabular}" in (analysed / "derivatives.tex").read_text()
     assert (analysed / "plots" / "fit_sway_30cm.png").exists()
     assert (analysed / "plots" / "fit_static_drift.png").exists()
+
+
+def test_markdown_has_the_run_level_results(analysed):
+    # per-run values beside the combined ones: w' = w L / U from the campaign file, the
+    # run-level Yv of each pure sway run as in derivatives.json
+    import math
+    import re
+    import tomllib
+
+    md = (analysed / "derivatives.md").read_text()
+    runs_part = md.split("## Runs", 1)[1]
+    for title in ("### Static drift", "### Pure sway", "### Pure yaw", "### Yaw with drift"):
+        assert title in runs_part
+    camp = tomllib.loads(DEEP.read_text())
+    L, U = camp["ship"]["L"], camp["condition"]["U"]
+    doc = json.loads((analysed / "derivatives.json").read_text())
+    sway = [r for r in camp["runs"] if r["kind"] == "pure_sway"]
+    assert sway
+    for r in sway:
+        row = next(line for line in runs_part.splitlines() if line.startswith(f"| {r['label']} |"))
+        cells = [c.strip() for c in row.strip("|").split("|")]
+        assert float(cells[1]) == pytest.approx(r["omega"] * L / r.get("U", U), rel=1e-3)
+        fit = next(f for f in doc["run_fits"] if f["label"] == r["label"])
+        y = fit["coefficients"]["Y"]
+        yv = y["value"][y["names"].index("Yv")]
+        head = next(line for line in runs_part.split("### Pure sway")[1].splitlines()
+                    if line.startswith("| run |"))
+        col = [c.strip() for c in head.strip("|").split("|")].index("Yv")
+        assert float(re.match(r"(\S+) \(", cells[col]).group(1)) == pytest.approx(yv, rel=1e-3)
+        assert math.isfinite(yv)
 
 
 def test_analyze_bad_input_writes_nothing(tmp_path, capsys):

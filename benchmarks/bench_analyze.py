@@ -218,6 +218,19 @@ def best_of(fn, repeat: int) -> tuple[float, object]:
     return best, out
 
 
+def best_alternating(fns, repeat: int) -> tuple[list[float], list]:
+    """Best wall time (s) of each function over ``repeat`` rounds that call them in turn (so
+    a change in the machine's load affects all alike), and the last result of each."""
+    best, last = [math.inf] * len(fns), [None] * len(fns)
+    for _ in range(repeat):
+        for i, fn in enumerate(fns):
+            last[i] = None  # (free the previous result first)
+            t0 = time.perf_counter()
+            last[i] = fn()
+            best[i] = min(best[i], time.perf_counter() - t0)
+    return best, last
+
+
 def record_bytes(records) -> int:
     """In-memory size of the records: float64 time and channels, bytes."""
     return int(sum(r.time.nbytes + sum(v.nbytes for v in r.channels.values())
@@ -275,16 +288,8 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
         c = load_campaign(toml)
         return [r.load() for r in c.runs]
 
-    # alternated, so that a change in the machine's load affects both alike
-    t_pd, t_ld, recs = math.inf, math.inf, None
-    for _ in range(repeat):
-        dt, frames = best_of(lambda: pandas_pyarrow(files, layout), 1)
-        t_pd = min(t_pd, dt)
-        del frames
-        recs = None
-        dt, recs = best_of(loads, 1)
-        t_ld = min(t_ld, dt)
-    out["t_pandas"], out["t_load"] = t_pd, t_ld
+    (out["t_pandas"], out["t_load"]), (_, recs) = best_alternating(
+        [lambda: pandas_pyarrow(files, layout), loads], repeat)
     out["samples"] = int(sum(r.n_samples for r in recs))
     out["record_bytes"] = record_bytes(recs)
     if layout == "openfoam":
@@ -297,12 +302,9 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
             opts = analysis_options(camp, ov)
             t_an, _ = best_of(lambda: analyse_runs(pairs, camp.ship, camp.condition, **opts),
                               repeat)
-            # loads alone alternated with loads + analysis: the ratio (a) from the same minutes
-            t_full = t_pair = math.inf
-            for _ in range(repeat):
-                t_full = min(t_full, best_of(
-                    lambda: analyse_campaign(load_campaign(toml), overrides=ov), 1)[0])
-                t_pair = min(t_pair, best_of(loads, 1)[0])
+            # loads + analysis alternated with loads alone: the ratio (a) from the same minutes
+            (t_full, t_pair), _ = best_alternating(
+                [lambda: analyse_campaign(load_campaign(toml), overrides=ov), loads], repeat)
             outdir = Path(tempfile.mkdtemp(prefix="pmmkit-bench-")) / "out"
             argv = ["analyze", toml, "--out", str(outdir), "--no-plots", "--quiet"]
             if v == "nominal":

@@ -97,7 +97,7 @@ def runs_markdown(runs) -> str:
                 for n in est.names:
                     if (ch, n) not in names:
                         names.append((ch, n))
-        shown = [f"{n if n != 'mean' else ch + chr(39)}" for ch, n in names]
+        shown = [ch + "'" if n == "mean" else n for ch, n in names]
         if periodic:
             head = ["run", "w'", "va'" if kind == "pure_sway" else "ra'", "v'", "method"] + shown
         else:

@@ -197,16 +197,7 @@ def harmonic_rows(t: np.ndarray, omega: float, n_harmonics: int, t0: float = 0.0
     R = np.empty((p, n)) if out is None else out
     R[0] = 1.0
     if n_harmonics:
-        # harmonics k of e^{i w (t - t0)} by repeated rotation (complex multiplication): one
-        # cos/sin pair instead of one per harmonic; the rounding error grows like k eps
-        if _trig is not None and _trig[0] == (omega, t0) and _trig[1].shape == t.shape:
-            # cos and sin of w (t - t0) already computed on these samples (nominal motion)
-            c1, s1 = R[1], R[2]
-            c1[:], s1[:] = _trig[1], _trig[2]
-        else:
-            ph = omega * (t - t0)
-            c1, s1 = np.cos(ph, out=R[1]), np.sin(ph, out=R[2])
-        rotate_harmonics(R[1::2][:n_harmonics], R[2::2][:n_harmonics])
+        fill_harmonics(t, omega, t0, R[1::2][:n_harmonics], R[2::2][:n_harmonics], _trig)
     for j, W in enumerate(extra.values()):
         ph = W * t
         np.cos(ph, out=R[1 + 2 * n_harmonics + 2 * j])
@@ -214,13 +205,22 @@ def harmonic_rows(t: np.ndarray, omega: float, n_harmonics: int, t0: float = 0.0
     return R, harmonic_names(n_harmonics, list(extra))
 
 
-def rotate_harmonics(cos_rows, sin_rows) -> None:
-    """Fill harmonics 2..K from the first: ``cos_rows[k-1], sin_rows[k-1]`` = cos, sin of
-    k w tau, given cos_rows[0], sin_rows[0] (complex multiplication by e^{i w tau}, in place).
+def fill_harmonics(t: np.ndarray, omega: float, t0: float, cos_rows, sin_rows,
+                   trig=None) -> None:
+    """Write cos(k w tau) into ``cos_rows[k-1]`` and sin(k w tau) into ``sin_rows[k-1]``,
+    k = 1..K, tau = t - t0 (in place).
 
-    The rounding error grows like k eps.
+    The first harmonic is ``trig = ((omega, t0), cos, sin)`` when given for these samples (the
+    nominal motion computes it), else cos/sin of w tau; harmonics 2..K follow by repeated
+    rotation (complex multiplication by e^{i w tau}), so the rounding error grows like k eps.
     """
     c1, s1 = cos_rows[0], sin_rows[0]
+    if trig is not None and trig[0] == (omega, t0) and trig[1].shape == t.shape:
+        c1[:], s1[:] = trig[1], trig[2]
+    else:
+        ph = omega * (t - t0)
+        np.cos(ph, out=c1)
+        np.sin(ph, out=s1)
     tmp = np.empty_like(c1)
     for k in range(1, len(cos_rows)):
         c, s_ = cos_rows[k - 1], sin_rows[k - 1]

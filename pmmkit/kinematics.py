@@ -256,7 +256,7 @@ class _Basis:
     (k = 1..K), sin(k w tau) (k = 1..K)."""
 
     def __init__(self, t, w, omega, t0, n_harm, trig=None):
-        from pmmkit.harmonics import rotate_harmonics
+        from pmmkit.harmonics import fill_harmonics
 
         self.n = n_harm
         self.kw = omega * np.arange(1, n_harm + 1)
@@ -264,15 +264,8 @@ class _Basis:
         R = np.empty((2 + 2 * n_harm, n))
         R[0] = 1.0
         np.subtract(t, 0.5 * (t[0] + t[-1]), out=R[1])
-        if n_harm:
-            C, S = R[2:2 + n_harm], R[2 + n_harm:]
-            if trig is not None and trig[0] == (omega, t0) and trig[1].shape == t.shape:
-                C[0], S[0] = trig[1], trig[2]  # the nominal motion's cos, sin of w (t - t0)
-            else:
-                ph = omega * (t - t0)
-                np.cos(ph, out=C[0])
-                np.sin(ph, out=S[0])
-            rotate_harmonics(C, S)  # (as harmonic_rows: the same numbers)
+        if n_harm:  # (as harmonic_rows: the same numbers)
+            fill_harmonics(t, omega, t0, R[2:2 + n_harm], R[2 + n_harm:], trig)
         self.R = R
         self.tc = R[1]
         self.w = w

@@ -209,7 +209,6 @@ def _mser_start(t: np.ndarray, channels: list[np.ndarray], n_bins: int = 100) ->
     # bin j holds edges[j] <= t < edges[j+1] (the last sample in the last bin): contiguous
     # runs of samples, summed by segment (an empty bin sums to 0)
     starts = np.searchsorted(t, edges[:-1], side="left")
-    starts[0] = 0
     filled = np.diff(np.append(starts, t.size)) > 0
     starts = np.minimum(starts, t.size - 1)
 

@@ -22,6 +22,13 @@ the x, y channels: the nominal positions are an idealisation.
 ``yaw_mechanism="tangent"`` gives the real mechanism's kinematics instead of the ideal
 sinusoid: y0 = -y0a sin(w tau) with y0a = U tan(psia)/w and psi = atan(dy0/dt / U), so that
 v = 0 and u = U / cos(psi); its r(t) has a ~1 % 3rd harmonic at psia = 10 deg.
+``ramp = T`` starts a PMM drive from rest: the drive (y0 of pure sway and of the tangent yaw
+mechanism, the yaw oscillation psi - beta of the ideal one) is multiplied by the smooth step
+e = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7, s = tau/T clipped to [0, 1], whose first three
+derivatives vanish at both ends (so velocity, acceleration and the yaw acceleration of the
+mechanism, which needs d3y0/dt3, are continuous); the velocities and accelerations are the
+exact derivatives of the product (Leibniz rule). Records with a ramp are what a tank or CFD
+start-up looks like (``pmmkit.synthetic``); steady tests have no ramp.
 
 Measured motion (preferred when the record has it): from the channels ``x, y, psi`` (earth
 position of O and heading) or ``u, v, r`` (body velocities). Velocities and accelerations come
@@ -129,6 +136,28 @@ class Motion:
         return cache[key]
 
 
+def _smooth_step(tau: np.ndarray, T: float) -> list[np.ndarray]:
+    """The ramp e(tau) = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7 (s = tau/T in [0, 1]) and its first
+    three time derivatives (1/s, 1/s^2, 1/s^3); all three vanish at both ends."""
+    s = np.clip(tau / T, 0.0, 1.0)
+    inside = (tau > 0) & (tau < T)
+    e = s ** 4 * (35 - 84 * s + 70 * s ** 2 - 20 * s ** 3)
+    de = np.where(inside, 140 * s ** 3 * (1 - s) ** 3 / T, 0.0)
+    dde = np.where(inside, 420 * s ** 2 * (1 - s) ** 2 * (1 - 2 * s) / T ** 2, 0.0)
+    ddde = np.where(inside, 840 * s * (1 - s) * (5 * s ** 2 - 5 * s + 1) / T ** 3, 0.0)
+    return [e, de, dde, ddde]
+
+
+def _ramped(g: list[np.ndarray], e: list[np.ndarray] | None) -> list[np.ndarray]:
+    """Time derivatives 0 .. len(g) - 1 of e(t) g(t) from those of g and e (Leibniz rule);
+    ``e`` None: no ramp, g itself."""
+    if e is None:
+        return g
+    # (summed from the j = 0 term, not from the integer 0, which would turn -0.0 into 0.0)
+    return [sum((math.comb(k, j) * e[j] * g[k - j] for j in range(1, k + 1)), e[0] * g[k])
+            for k in range(len(g))]
+
+
 def _check_kind(kind: str) -> None:
     if kind not in KINDS:
         raise InputError(f"unknown test kind {kind!r}; expected one of {', '.join(KINDS)}",
@@ -138,7 +167,7 @@ def _check_kind(kind: str) -> None:
 def nominal_motion(kind: str, t: np.ndarray, *, U: float, drift: float = 0.0,
                    amplitude: float | None = None, omega: float | None = None, t0: float = 0.0,
                    rudder: float = 0.0, radius: float | None = None,
-                   yaw_mechanism: str = "ideal", where: str = "") -> Motion:
+                   yaw_mechanism: str = "ideal", ramp: float = 0.0, where: str = "") -> Motion:
     """Nominal kinematics of a test kind per ``docs/conventions.md``.
 
     Parameters
@@ -163,6 +192,9 @@ def nominal_motion(kind: str, t: np.ndarray, *, U: float, drift: float = 0.0,
         Circular-motion radius R, m (> 0 turns to starboard).
     yaw_mechanism : {"ideal", "tangent"}
         Ideal sinusoidal yaw, or the real mechanism psi = atan(dy0/dt / U).
+    ramp : float
+        Ramp-up time of a PMM drive from rest at tau = 0, s (0: none; see the module
+        docstring). Steady kinds ignore it.
     where : str
         Prefix for error messages.
 
@@ -197,28 +229,34 @@ def nominal_motion(kind: str, t: np.ndarray, *, U: float, drift: float = 0.0,
                              f"({'m' if kind == 'pure_sway' else 'deg'})", key="amplitude")
         s, c = np.sin(omega * tau), np.cos(omega * tau)
         trig = ((omega, t0), c, s)  # reused by the harmonic fit of the same samples
+        if not (ramp >= 0 and math.isfinite(ramp)):
+            raise InputError(f"{pre}ramp must be >= 0 (s), got {ramp!r}", key="ramp")
+        e = _smooth_step(tau, ramp) if ramp > 0 else None
     if kind == "pure_sway":
         a = amplitude
-        base.update(y=-a * s, v=-a * omega * c, vdot=a * omega ** 2 * s, u=const(U), psi=z)
+        y, v, vdot = _ramped([-a * s, -a * omega * c, a * omega ** 2 * s], e)
+        base.update(y=y, v=v, vdot=vdot, u=const(U), psi=z)
     elif kind in ("pure_yaw", "yaw_drift"):
         pa = math.radians(amplitude)
         if yaw_mechanism == "ideal":
             y0a = U * math.tan(pa) / omega
-            base.update(psi=beta - pa * c, r=pa * omega * s, rdot=pa * omega ** 2 * c,
-                        y=-y0a * s)
+            dpsi, r, rdot = _ramped([-pa * c, pa * omega * s, pa * omega ** 2 * c], e)
+            y = _ramped([-y0a * s], e)[0]
+            base.update(psi=beta + dpsi, r=r, rdot=rdot, y=y)
         elif yaw_mechanism == "tangent":
             # y0 = -y0a sin(w tau); q = dy0/dt / U; psi = atan(q); r = q'/(1+q^2);
             # rdot = q''/(1+q^2) - 2 q q'^2/(1+q^2)^2; v = 0, u = U sqrt(1+q^2).
             A = math.tan(pa)
-            q = -A * c
-            q1 = A * omega * s
-            q2 = A * omega ** 2 * c
+            # y0/U and its derivatives q, q', q''
+            _, q, q1, q2 = _ramped([-(A / omega) * s, -A * c, A * omega * s,
+                                    A * omega ** 2 * c], e)
+            y = _ramped([-(A * U / omega) * s], e)[0]
             den = 1.0 + q * q
             speed = U * np.sqrt(den)  # along the path, at drift beta to the heading
             dspeed = U * q * q1 / np.sqrt(den)
             base.update(psi=beta + np.arctan(q), r=q1 / den,
                         rdot=q2 / den - 2.0 * q * q1 ** 2 / den ** 2,
-                        y=-(A * U / omega) * s, u=speed * cb, v=-speed * sb,
+                        y=y, u=speed * cb, v=-speed * sb,
                         udot=dspeed * cb, vdot=-dspeed * sb)
         else:
             raise InputError(f"{pre}yaw_mechanism must be 'ideal' or 'tangent', got "

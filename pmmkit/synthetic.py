@@ -1,28 +1,48 @@
 """Synthetic captive-test records from known derivatives (for demos and for checking pipelines).
 
-The force model is the polynomial expansion of ``docs/conventions.md`` evaluated term by term from
-the derivative names (any term ``Yvvr``, ``Nvrr``, ``Xvvvv``, ``Yd`` ... is allowed), in the
-SNAME L^2 prime system with the carriage speed U. The kinematics are the nominal drive motions
-of ``docs/conventions.md`` with a smooth ramp-up. Realistic nuisances are optional: coloured noise,
-non-uniform time steps, a start-up transient, first-order wave loads at the encounter frequency
-with a mean added resistance, and rigid-body inertia (``forces="total"``).
+A derivative set is a captive-test table: SNAME L^2 prime with the carriage speed U, as
+``pmmkit analyze`` reports it in ``derivatives.csv``. :func:`table_model` makes it the model it
+is, an Abkowitz polynomial whose states and forces are prime with the carriage speed
+(:class:`pmmkit.models.abkowitz.AbkowitzModel` with ``prime_speed="carriage"``: u' = (u - U)/U,
+v' = v/U, r' = r L/U, the acceleration terms as added mass, no balancing thrust), and a record
+is a virtual captive test of that model: the nominal motion of
+:func:`pmmkit.kinematics.nominal_motion` (the real yaw mechanism psi = atan(dy0/dt / U), a
+smooth ramp-up of the PMM drive) and the captive force of :func:`pmmkit.virtual_tests.captive_forces`,
+F_H = F - C_rb - (M - M_rb) nudot, which for this model is the polynomial of
+``docs/conventions.md`` term by term (any term ``Yvvr``, ``Nvrr``, ``Xvvvv``, ``Yd`` ..., and
+the added masses ``Xudot, Yvdot, Yrdot, Nvdot, Nrdot``). One generator: ``synthesize`` is
+``pmmkit.virtual_tests.virtual_campaign`` of that model on the record's own time grid, with the
+nuisances of real records added. The normalisation is the difference from a simulator's
+Abkowitz model, which makes the states prime with the instantaneous total speed: in pure sway
+the total speed is U sqrt(1 + v'^2), in the real yaw drive U / cos(psi - beta).
 
-This module does not use the analysis code, so records it makes are an independent check of it.
+Realistic nuisances are optional: coloured noise, non-uniform time steps, a start-up
+transient, first-order wave loads at the encounter frequency with a mean added resistance, and
+rigid-body inertia (``forces="total"``, :func:`pmmkit.inertia.total_from_hydrodynamic`).
+
+The nominal motion is the analysis' own (``pmmkit.kinematics``): an analysis of these records
+with the measured motion channels fits the motion instead; the test suite's independent
+generators are ``tests/_synth.py`` and ``tests/_tables.py``.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from pmmkit.conventions import parse_name
+from pmmkit.errors import InputError
+from pmmkit.inertia import total_from_hydrodynamic
+from pmmkit.kinematics import Motion, nominal_motion
+from pmmkit.models.abkowitz import AbkowitzModel
+from pmmkit.models.base import Operation
 from pmmkit.ship import Ship
+from pmmkit.virtual_tests import captive_forces
 
 __all__ = ["RunDesign", "Nuisance", "WaveLoads", "motion", "hydrodynamic_forces",
-           "synthesize"]
+           "synthesize", "table_model"]
 
 
 @dataclass(frozen=True)
@@ -103,43 +123,62 @@ class Nuisance:
     seed: int = 0
 
 
-def _ramp(t: np.ndarray, T: float) -> tuple[np.ndarray, ...]:
-    """Smooth step e = 35 s^4 - 84 s^5 + 70 s^6 - 20 s^7 (s = t/T in [0, 1]), 3 derivatives.
+def table_model(derivatives: Mapping[str, float], ship: Ship, U: float) -> AbkowitzModel:
+    """A derivative set as the captive-test model it is (see the module docstring).
 
-    Its first three derivatives vanish at both ends, so the drive velocity, acceleration and
-    (in the yaw mechanism, which needs d3y/dt3) yaw acceleration are continuous."""
-    if T <= 0:
-        one, zero = np.ones_like(t), np.zeros_like(t)
-        return one, zero, zero, zero
-    s = np.clip(t / T, 0.0, 1.0)
-    inside = (t > 0) & (t < T)
-    e = s**4 * (35 - 84 * s + 70 * s**2 - 20 * s**3)
-    de = np.where(inside, 140 * s**3 * (1 - s) ** 3 / T, 0.0)
-    dde = np.where(inside, 420 * s**2 * (1 - s) ** 2 * (1 - 2 * s) / T**2, 0.0)
-    ddde = np.where(inside, 840 * s * (1 - s) * (5 * s**2 - 5 * s + 1) / T**3, 0.0)
-    return e, de, dde, ddde
+    Parameters
+    ----------
+    derivatives : mapping
+        Hydrodynamic derivatives, SNAME L^2 prime with the carriage speed; acceleration terms
+        are the added masses ``Xudot, Yvdot, Yrdot, Nvdot, Nrdot``.
+    ship : Ship
+        L (m), rho (kg/m^3), m (kg), xG (m), Iz (kg m^2, about O).
+    U : float
+        Carriage speed, m/s: the approach speed of the model's operation.
+
+    Returns
+    -------
+    AbkowitzModel
+        ``prime_speed="carriage"``, no balancing thrust (``surge_balance=False``: X0 is the
+        resistance the carriage measures), hydrodynamic derivatives (the rigid-body terms are
+        the equations'), a rudder limit of 90 deg (a table has no steering gear) and the
+        standard rudder rate 2.32 deg/s Froude-scaled with ``ship.scale``.
+
+    Raises
+    ------
+    InputError
+        A name that is not a derivative, an acceleration term other than the five added
+        masses, a mass matrix that is not positive definite.
+    """
+    if not math.isfinite(ship.Iz):
+        # the captive force does not depend on the rigid-body inertia (M_rb cancels from F_H);
+        # the mass matrix needs one: the yaw radius of gyration of a typical hull, 0.25 L
+        ship = replace(ship, Iz=ship.mass * ((0.25 * ship.L) ** 2 + ship.xG ** 2))
+    op = Operation(U0=float(U), rudder_limit=math.radians(90.0),
+                   rudder_rate=math.radians(2.32 * math.sqrt(ship.scale or 1.0)))
+    return AbkowitzModel("derivative set (captive-test table)", ship, op, derivatives,
+                         surge_balance=False, prime_speed="carriage",
+                         source="pmmkit.synthetic.table_model")
 
 
-def _ramped_sine(t: np.ndarray, amplitude: float, w: float, T_ramp: float) -> list[np.ndarray]:
-    """y = -amplitude e(t) sin(w t) and its first three time derivatives."""
-    e = _ramp(t, T_ramp)
-    S, C = np.sin(w * t), np.cos(w * t)
-    a = -amplitude
-    return [a * e[0] * S,
-            a * (e[1] * S + w * e[0] * C),
-            a * (e[2] * S + 2 * w * e[1] * C - w**2 * e[0] * S),
-            a * (e[3] * S + 3 * w * e[2] * C - 3 * w**2 * e[1] * S - w**3 * e[0] * C)]
+def _nominal(design: RunDesign, t: np.ndarray) -> Motion:
+    """The run's nominal motion (real yaw mechanism, ramped PMM drive)."""
+    return nominal_motion(design.kind, t, U=design.U, drift=design.drift,
+                          amplitude=design.amplitude, omega=design.omega, rudder=design.rudder,
+                          radius=design.radius, yaw_mechanism="tangent", ramp=design.ramp)
 
 
 def motion(design: RunDesign, t: np.ndarray) -> dict[str, np.ndarray]:
     """Body kinematics of a run on the time grid ``t`` (s), and the tank-frame motion.
 
-    The carriage runs along the tank x axis at U. Pure sway: O moves sideways with
-    y0 = -y0a sin(w t) at zero heading. Pure yaw and yaw with drift: the real mechanism, O
-    follows y0 = -y0a sin(w t) with y0a = U tan(psi_a) / w and the heading is tangent to the path
-    plus the drift angle, psi = atan(dy0/dt / U) + beta (so r(t) is not a pure sinusoid: it has
-    the ~1 % 3rd harmonic of ``docs/conventions.md``). Static tests: heading beta. Every motion is
-    ramped up smoothly over ``design.ramp`` seconds.
+    :func:`pmmkit.kinematics.nominal_motion` of the run: the carriage runs along the tank x
+    axis at U. Pure sway: O moves sideways with y0 = -y0a sin(w t) at zero heading. Pure yaw
+    and yaw with drift: the real mechanism, O follows y0 = -y0a sin(w t) with
+    y0a = U tan(psi_a) / w and the heading is tangent to the path plus the drift angle,
+    psi = atan(dy0/dt / U) + beta (so r(t) is not a pure sinusoid: it has the ~1 % 3rd
+    harmonic of ``docs/conventions.md``). Static tests: heading beta; circular motion: heading
+    beta + r t, O on the circle. The PMM drive is ramped up smoothly over ``design.ramp``
+    seconds.
 
     Returns
     -------
@@ -147,29 +186,9 @@ def motion(design: RunDesign, t: np.ndarray) -> dict[str, np.ndarray]:
         Body ``u, v`` (m/s), ``r`` (rad/s), ``udot, vdot`` (m/s^2), ``rdot`` (rad/s^2);
         tank-frame ``y`` (m, lateral position of O), ``psi`` (rad); ``delta`` (rad).
     """
-    z = np.zeros_like(t)
-    U, w = design.U, design.omega
-    beta = math.radians(design.drift)
-    out = {"u": z + U * math.cos(beta), "v": z - U * math.sin(beta), "r": z.copy(),
-           "udot": z.copy(), "vdot": z.copy(), "rdot": z.copy(), "y": z.copy(),
-           "psi": z + beta, "delta": z + math.radians(design.rudder)}
-    if design.kind == "pure_sway":
-        y, yd, ydd, _ = _ramped_sine(t, design.amplitude, w, design.ramp)
-        out.update(u=z + U, v=yd, vdot=ydd, y=y, psi=z.copy())
-    elif design.kind in ("pure_yaw", "yaw_drift"):
-        y0a = U * math.tan(math.radians(design.amplitude)) / w
-        y, yd, ydd, yddd = _ramped_sine(t, y0a, w, design.ramp)
-        s, sd, sdd = yd / U, ydd / U, yddd / U
-        one = 1.0 + s**2
-        V = U * np.sqrt(one)  # speed of O along its path
-        Vd = U * s * sd / np.sqrt(one)
-        out.update(psi=np.arctan(s) + beta, y=y, r=sd / one,
-                   rdot=(sdd * one - 2.0 * s * sd**2) / one**2,
-                   u=V * math.cos(beta), v=-V * math.sin(beta),
-                   udot=Vd * math.cos(beta), vdot=-Vd * math.sin(beta))
-    elif design.kind == "circular_motion":
-        out["r"] = z + U / design.radius
-    return out
+    m = _nominal(design, np.asarray(t, dtype=float))
+    return {k: np.array(getattr(m, k)) for k in ("u", "v", "r", "udot", "vdot", "rdot", "y",
+                                                  "psi", "delta")}
 
 
 def hydrodynamic_forces(derivatives: Mapping[str, float], kin: Mapping[str, np.ndarray],
@@ -177,22 +196,18 @@ def hydrodynamic_forces(derivatives: Mapping[str, float], kin: Mapping[str, np.n
     """Evaluate the prime polynomial expansion: X, Y (N) and N (N m) from the kinematics.
 
     Each derivative multiplies the product of the prime states in its name (v' = v/U,
-    r' = r L/U, vdot' = vdot L/U^2, rdot' = rdot L^2/U^2, u' = (u - U)/U, delta in rad).
+    r' = r L/U, vdot' = vdot L/U^2, rdot' = rdot L^2/U^2, u' = (u - U)/U, delta in rad), U the
+    carriage speed (m/s): the captive force of :func:`table_model` along the motion ``kin``
+    (arrays ``u, v, r, udot, vdot, rdot, delta`` in SI, as :func:`motion` gives).
     """
-    L = ship.L
-    prime = {"u": (kin["u"] - U) / U, "v": kin["v"] / U, "r": kin["r"] * L / U,
-             "udot": kin["udot"] * L / U**2, "vdot": kin["vdot"] * L / U**2,
-             "rdot": kin["rdot"] * L**2 / U**2, "d": kin["delta"]}
-    n = next(iter(kin.values())).shape
-    total = {"X": np.zeros(n), "Y": np.zeros(n), "N": np.zeros(n)}
-    for name, value in derivatives.items():
-        term = parse_name(name)
-        prod = np.full(n, float(value))
-        for s in term.states:
-            prod = prod * prime[s]
-        total[term.force] += prod
-    q = 0.5 * ship.rho * L**2 * U**2
-    return {"X": total["X"] * q, "Y": total["Y"] * q, "N": total["N"] * q * L}
+    u = np.asarray(kin["u"], dtype=float)
+    z = np.zeros(u.shape)
+    m = Motion(t=z, x=z, y=z, psi=np.asarray(kin.get("psi", z), dtype=float), u=u,
+               **{k: np.asarray(kin[k], dtype=float)
+                  for k in ("v", "r", "udot", "vdot", "rdot", "delta")})
+    table = table_model(derivatives, ship, U)
+    X, Y, N = captive_forces(table.prepare(U), table.ship, m)
+    return {"X": X, "Y": Y, "N": N}
 
 
 def _time_grid(design: RunDesign, rng: np.random.Generator, jitter: float) -> np.ndarray:
@@ -218,6 +233,9 @@ def synthesize(design: RunDesign, derivatives: Mapping[str, float], ship: Ship, 
     """A synthetic record of one run: ``time`` (s), ``X, Y`` (N), ``N`` (N m), ``y`` (m),
     ``psi`` (rad) and ``delta`` (rad), in body axes with moments about O.
 
+    The forces are the virtual captive test of :func:`table_model` along :func:`motion`
+    (module docstring), then the nuisances.
+
     Parameters
     ----------
     design : RunDesign
@@ -231,17 +249,24 @@ def synthesize(design: RunDesign, derivatives: Mapping[str, float], ship: Ship, 
         "total" adds the rigid-body terms a dynamometer measures:
         X_T = X_H - m(udot - v r - xG r^2), Y_T = Y_H - m(vdot + u r + xG rdot),
         N_T = N_H - Iz rdot - m xG (vdot + u r).
+
+    Raises
+    ------
+    InputError
+        ``forces`` not one of the two, a motion the kind cannot have (e.g. a PMM run without
+        omega), a derivative set :func:`table_model` refuses.
     """
+    if forces not in ("hydrodynamic", "total"):
+        raise InputError(f"forces must be 'hydrodynamic' or 'total', got {forces!r}",
+                         key="forces")
     rng = np.random.default_rng(nuisance.seed)
     t = _time_grid(design, rng, nuisance.dt_jitter)
-    kin = motion(design, t)
-    F = hydrodynamic_forces(derivatives, kin, ship, design.U)
+    kin = _nominal(design, t)
+    table = table_model(derivatives, ship, design.U)
+    X, Y, N = captive_forces(table.prepare(design.U), table.ship, kin)
     if forces == "total":
-        m, xG, Iz = ship.mass, ship.xG, ship.Iz
-        u, v, r = kin["u"], kin["v"], kin["r"]
-        F["X"] = F["X"] - m * (kin["udot"] - v * r - xG * r**2)
-        F["Y"] = F["Y"] - m * (kin["vdot"] + u * r + xG * kin["rdot"])
-        F["N"] = F["N"] - Iz * kin["rdot"] - m * xG * (kin["vdot"] + u * r)
+        X, Y, N = total_from_hydrodynamic(X, Y, N, kin, ship)
+    F = {"X": X, "Y": Y, "N": N}
     if waves is not None:
         for ch in ("X", "Y", "N"):
             F[ch] = (F[ch] + waves.mean.get(ch, 0.0) + waves.amplitude.get(ch, 0.0)
@@ -253,5 +278,5 @@ def synthesize(design: RunDesign, derivatives: Mapping[str, float], ship: Ship, 
             F[ch] = F[ch] + nuisance.transient * rms * np.exp(-t / tau) * np.cos(2.7 * t / tau)
         if nuisance.noise > 0:
             F[ch] = F[ch] + nuisance.noise * rms * _ar1(rng, t.size, nuisance.noise_correlation)
-    return {"time": t, "X": F["X"], "Y": F["Y"], "N": F["N"], "y": kin["y"], "psi": kin["psi"],
-            "delta": kin["delta"]}
+    return {"time": t, "X": F["X"], "Y": F["Y"], "N": F["N"], "y": np.array(kin.y),
+            "psi": np.array(kin.psi), "delta": np.array(kin.delta)}

@@ -6,6 +6,18 @@ rudder angle, made non-dimensional with the *instantaneous* total speed U = sqrt
     du' = (u - U0)/U,  v' = v/U,  r' = r L/U,  delta (rad, > 0 turns to starboard)
     X = 0.5 rho L^2 U^2 X'(du', v', r', delta),  Y likewise,  N = 0.5 rho L^3 U^2 N'(...)
 
+Prime speed. ``prime_speed="carriage"`` states that the table is in the normalisation of
+captive tests instead, the one ``pmmkit analyze`` reports (``docs/conventions.md``, "Which
+speed U"): every state and force is made non-dimensional with a fixed speed U_c, the carriage
+speed of a captive run, which :meth:`AbkowitzModel.prepare` takes as ``carriage_speed``
+(default: the approach speed U0, which is Abkowitz's own expansion about U0 in a simulation)::
+
+    du' = (u - U0)/U_c,  v' = v/U_c,  r' = r L/U_c,  X = 0.5 rho L^2 U_c^2 X'(du', v', r', delta)
+
+The two differ where the total speed of O differs from the carriage speed: in pure sway
+(U = U_c sqrt(1 + v'^2)) and in the real yaw mechanism (U = U_c / cos(psi - beta)).
+:mod:`pmmkit.synthetic` evaluates a derivative set as such a model.
+
 Derivative names follow ``docs/conventions.md`` (``Xu``, ``Xuu``, ``Xvv``, ``Xvr``, ``Xdd``, ``Yv``,
 ``Yuv``, ``Ydd d`` ...), "u" standing for du'. Acceleration derivatives go to the mass matrix::
 
@@ -36,16 +48,20 @@ import numpy as np
 
 from pmmkit.conventions import denominator, parse_name
 from pmmkit.errors import InputError
-from pmmkit.models.base import ManoeuvringModel, Operation, Prepared, check_keys, number
+from pmmkit.models.base import (ManoeuvringModel, Operation, Prepared, check_keys, check_speed,
+                                number)
 from pmmkit.models.terms import MAX_COEFFICIENT, Polynomial
 from pmmkit.ship import Ship
 
-__all__ = ["AbkowitzModel", "MASS_TERMS", "flip_rudder_sign", "rigid_body_terms"]
+__all__ = ["AbkowitzModel", "MASS_TERMS", "PRIME_SPEEDS", "flip_rudder_sign",
+           "rigid_body_terms"]
 
 MASS_TERMS = ("Xudot", "Yvdot", "Yrdot", "Nvdot", "Nrdot")
 _VARIABLES = ("u", "v", "r", "d")
 ABKOWITZ_KEYS = ("derivatives", "scale_factor", "rudder_sign", "rigid_body_in_derivatives",
-                 "surge_balance")
+                 "surge_balance", "prime_speed")
+#: Speeds that make the states and forces prime (module docstring).
+PRIME_SPEEDS = ("total", "carriage")
 
 
 def flip_rudder_sign(derivatives: Mapping[str, object]) -> dict[str, object]:
@@ -108,6 +124,9 @@ class AbkowitzModel(ManoeuvringModel):
         True when Xvr, Yr, Nr (...) already contain the rigid-body terms.
     surge_balance : bool
         Balance the constant surge term so that U0 holds on a straight course.
+    prime_speed : {"total", "carriage"}
+        The speed that makes states and forces prime: the instantaneous total speed (default)
+        or the fixed carriage speed of a captive-test table (module docstring).
     """
 
     kind = "abkowitz"
@@ -115,8 +134,12 @@ class AbkowitzModel(ManoeuvringModel):
 
     def __init__(self, name: str, ship: Ship, operation: Operation, derivatives: Mapping,
                  rigid_body_in_derivatives: bool = False, surge_balance: bool = True,
-                 source: str = "", notes: str = ""):
+                 source: str = "", notes: str = "", prime_speed: str = "total"):
         super().__init__(name, ship, operation, source, notes)
+        if prime_speed not in PRIME_SPEEDS:
+            raise InputError(f"prime_speed must be one of {', '.join(PRIME_SPEEDS)}, got "
+                             f"{prime_speed!r}", key="abkowitz.prime_speed")
+        self.prime_speed = prime_speed
         ders = {}
         for k, v in derivatives.items():
             try:
@@ -169,7 +192,7 @@ class AbkowitzModel(ManoeuvringModel):
             ders[parse_name(k).name] = v
         return AbkowitzModel(self.name, self.ship, self.operation, ders,
                              self.rigid_body_in_derivatives, self.surge_balance, self.source,
-                             self.notes)
+                             self.notes, self.prime_speed)
 
     def hydrodynamic_derivatives(self) -> dict[str, object]:
         """Derivatives in the pmmkit convention (rigid-body terms taken out if folded in)."""
@@ -180,9 +203,23 @@ class AbkowitzModel(ManoeuvringModel):
                 ders[k] = ders.get(k, 0.0) - extra
         return ders
 
-    def prepare(self, U0) -> Prepared:
+    def prepare(self, U0, carriage_speed=None) -> Prepared:
+        """Bind to approach speeds ``U0`` (m/s, scalar or ``(B,)``).
+
+        ``carriage_speed`` (m/s, scalar or ``(B,)``; default U0) is the speed that makes the
+        states prime when ``prime_speed="carriage"``: the carriage speed of a captive run
+        whose model is prepared at its design speed U0. A total-speed model takes none.
+        """
         B = self.batch_of(U0)
         U0 = np.broadcast_to(np.asarray(U0, dtype=float), (B,)).copy()
+        carriage = self.prime_speed == "carriage"
+        if carriage_speed is not None and not carriage:
+            raise InputError("a carriage speed makes the states prime only in a model with "
+                             "prime_speed = 'carriage'; this one normalises with the total speed")
+        Uc = U0 if carriage else None
+        if carriage and carriage_speed is not None:
+            check_speed(carriage_speed, "carriage speed")
+            Uc = np.broadcast_to(np.asarray(carriage_speed, dtype=float), (B,)).copy()
         s = self.ship
         L, rho, m, xG = s.L, s.rho, s.mass, s.xG
         mt = {k: v * denominator(k, rho, L) for k, v in self.mass_terms.items()}
@@ -196,7 +233,7 @@ class AbkowitzModel(ManoeuvringModel):
             return a if idx is None or np.ndim(a) == 0 else a[idx]
 
         def forces(u, v, r, delta, idx=None):
-            U = np.sqrt(u * u + v * v)
+            U = take(Uc, idx) if carriage else np.sqrt(u * u + v * v)
             du = (u - take(U0, idx)) / U
             poly_x = poly.evaluate((du, v / U, r * L / U, delta), idx)
             return _abkowitz_forces(u, v, r, U, poly_x, take(thrust, idx), const)
@@ -205,9 +242,10 @@ class AbkowitzModel(ManoeuvringModel):
             f = poly.scalar(i)
             u0 = float(U0[i])
             ti = float(thrust[i])
+            uc = float(Uc[i]) if carriage else None
 
             def one(u, v, r, delta):
-                U = math.sqrt(u * u + v * v)
+                U = uc if carriage else math.sqrt(u * u + v * v)
                 return _abkowitz_forces(u, v, r, U, f((u - u0) / U, v / U, r * L / U, delta),
                                         ti, const)
             return one
@@ -224,6 +262,7 @@ class AbkowitzModel(ManoeuvringModel):
             "rudder_sign": "starboard_positive",
             "rigid_body_in_derivatives": self.rigid_body_in_derivatives,
             "surge_balance": self.surge_balance,
+            **({"prime_speed": self.prime_speed} if self.prime_speed != "total" else {}),
             "derivatives": {k: (float(v) if np.ndim(v) == 0 else np.asarray(v).tolist())
                             for k, v in self.derivatives.items()}}
         return out
@@ -257,8 +296,13 @@ class AbkowitzModel(ManoeuvringModel):
                 raise InputError(f"expected true or false, got {blk[k]!r}", file=file,
                                  key=f"abkowitz.{k}")
             flags[k] = blk.get(k, k == "surge_balance")
+        prime_speed = blk.get("prime_speed", "total")
+        if prime_speed not in PRIME_SPEEDS:
+            raise InputError(f"expected one of {', '.join(map(repr, PRIME_SPEEDS))}, got "
+                             f"{prime_speed!r}", file=file, key="abkowitz.prime_speed")
         try:
             return cls(str(data.get("name", "Abkowitz model")), ship, operation, ders,
-                       source=str(data.get("source", "")), notes=notes, **flags)
+                       source=str(data.get("source", "")), notes=notes,
+                       prime_speed=prime_speed, **flags)
         except InputError as exc:
             raise InputError(exc.reason, file=file, key=exc.key) from None

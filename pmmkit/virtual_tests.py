@@ -34,7 +34,9 @@ model's own equations imply: a free-running simulation of the same model has
   N_H + N_R) and M - M_rb = diag(m_x, m_y, J_z), so F_H is hull, propeller and rudder plus the
   ideal-fluid (Munk) forces -m_x udot + m_y v r, -m_y vdot - m_x u r, -J_z rdot.
 * Abkowitz (:mod:`pmmkit.models.abkowitz`): F - C_rb is the polynomial (scaled with the
-  instantaneous total speed) plus the balancing thrust; with ``rigid_body_in_derivatives`` the
+  instantaneous total speed, or with ``prime_speed="carriage"`` with the run's carriage speed:
+  a captive-test table, as :mod:`pmmkit.synthetic` evaluates a derivative set) plus the
+  balancing thrust; with ``rigid_body_in_derivatives`` the
   table's F has the rigid terms folded into Xvr, Yr, Nr ..., and subtracting C_rb takes them
   out again (so the test measures the table's derivatives minus the rigid-body terms).
   M - M_rb holds -Xudot, -Yvdot, -Yrdot, -Nvdot, -Nrdot.
@@ -57,7 +59,8 @@ Abkowitz: the thrust that balances X0 at the design speed), fixed revolutions (M
 ship's self-propulsion point (MMG: the revolutions at which the straight-run X at the design
 speed equals -tow_force, by :func:`scipy.optimize.brentq`). The model is prepared once at the
 design speed, so runs at other carriage speeds keep the design revolutions (fixed rps) and an
-Abkowitz model's du' terms act.
+Abkowitz model's du' terms act (a carriage-speed table's states are prime with the run's
+carriage speed U_c, du' = (u - U0)/U_c, U0 the design speed).
 """
 
 from __future__ import annotations
@@ -801,6 +804,8 @@ def virtual_campaign(model, plan: Plan | str | Path, *, seed: int | None = None
     ship = model.ship
     setup, used, parts = resolve_setup(model, plan.speed, plan.setup, file=file)
     prepared = used.prepare(plan.speed)
+    # a captive-test table (prime with the carriage speed) is prime with each run's own speed
+    carriage = getattr(used, "prime_speed", "total") == "carriage"
     seed = plan.seed if seed is None else int(seed)
     streams = np.random.SeedSequence(seed).spawn(len(plan.runs))
     hull_angle = setup.rudder_angle or 0.0
@@ -822,7 +827,9 @@ def virtual_campaign(model, plan: Plan | str | Path, *, seed: int | None = None
                                 amplitude=spec.amplitude, omega=spec.omega, rudder=delta,
                                 radius=spec.radius, yaw_mechanism=plan.yaw_mechanism,
                                 where=spec.label)
-        FH = captive_forces(prepared, ship, motion, parts)
+        FH = captive_forces(used.prepare(plan.speed, carriage_speed=spec.U)
+                            if carriage and spec.U != plan.speed else prepared,
+                            ship, motion, parts)
         X, Y, N = FH
         if plan.forces == "total":
             X, Y, N = total_from_hydrodynamic(X, Y, N, motion, ship)

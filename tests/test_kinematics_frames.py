@@ -174,3 +174,39 @@ def test_rigid_body_terms_agree_with_newton_in_earth_axes():
     XH, YH, NH = hydrodynamic_from_total(XT, YT, NT, mot, SHIP)
     np.testing.assert_allclose(XH, Xb, atol=1e-9)
     np.testing.assert_allclose(NH, N_O, atol=1e-9)
+
+
+@pytest.mark.parametrize("kind,mechanism", [("pure_sway", "ideal"), ("pure_yaw", "ideal"),
+                                            ("yaw_drift", "ideal"), ("yaw_drift", "tangent")])
+def test_ramped_drive_starts_from_rest_with_consistent_derivatives(kind, mechanism):
+    omega, T_ramp, t0 = 0.47, 13.0, 1.5
+    amp = 0.3 if kind == "pure_sway" else 10.0
+    t = np.linspace(0, 45, 45001)
+    kw = dict(U=1.1, amplitude=amp, omega=omega, t0=t0, drift=5.0 if kind == "yaw_drift" else 0.0,
+              yaw_mechanism=mechanism)
+    m = nominal_motion(kind, t, ramp=T_ramp, **kw)
+    plain = nominal_motion(kind, t, **kw)
+    # velocities and accelerations are the derivatives of the ramped positions and heading
+    # (finite differences: independent of the Leibniz-rule formulas; 1e-6 for the jump of
+    # d4e/dt4 at the end of the ramp, which the tangent drive's rdot carries into dr/dt)
+    inner = slice(5, -5)
+    for a, b in ((m.y, m.v if kind == "pure_sway" else None), (m.v, m.vdot), (m.psi, m.r),
+                 (m.r, m.rdot), (m.u, m.udot)):
+        if b is not None:
+            np.testing.assert_allclose(_d(a, t)[inner], b[inner], atol=1e-6)
+    if mechanism == "tangent":  # the heading stays tangent to the ramped path of O
+        np.testing.assert_allclose(np.tan(m.psi - math.radians(5.0))[inner],
+                                   _d(m.y, t)[inner] / 1.1, atol=2e-7)
+    tau = t - t0
+    rest, after = tau <= 0, tau >= T_ramp
+    for name in ("y", "v", "r", "vdot", "rdot", "psi", "u"):
+        a, b = getattr(m, name), getattr(plain, name)
+        np.testing.assert_allclose(a[after], b[after], rtol=1e-13, atol=1e-15)
+        steady = nominal_motion("static_drift", t[:1], U=1.1, drift=kw["drift"])
+        if kind != "pure_sway" and name in ("u", "v", "psi", "y"):
+            np.testing.assert_allclose(a[rest], {"y": 0.0}.get(name, getattr(steady, name)[0]),
+                                       atol=1e-15)
+        elif name != "u":
+            np.testing.assert_allclose(a[rest], 0.0, atol=1e-15)
+    with pytest.raises(InputError, match="ramp"):
+        nominal_motion(kind, t, ramp=-1.0, **kw)

@@ -1,6 +1,7 @@
 """The synthetic generator against closed forms (it is the truth source of the demo data)."""
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -212,3 +213,14 @@ def test_table_model_file_round_trip_and_refusals():
     with pytest.raises(InputError, match="forces"):
         synthesize(RunDesign("static_drift", U=1.0, drift=5.0), {"Yv": -0.01}, SHIP,
                    forces="dynamometer")
+
+
+def test_a_carriage_speed_table_is_no_base_for_model_building(tmp_path):
+    from pmmkit.errors import InputError
+    from pmmkit.model_building import build_model
+    from pmmkit.synthetic import table_model
+
+    table = table_model({"Yv": -0.01, "Nv": -0.004}, SHIP, 1.0)
+    with pytest.raises(InputError, match="captive-test table"):
+        build_model(Path(__file__).resolve().parents[1] / "datasets" / "s175_seed" / "deep_calm",
+                    table, setup="bare")

@@ -148,6 +148,11 @@ def build_model(derivatives, base=None, *, route: str = "auto", setup=None,
         setup = {"hull": "bare", "rudder": "none", "propeller": "none"}
     setup = check_setup(dict(setup), file=dset.campaign)
     base_model = None if base is None else load_model(base)
+    if getattr(base_model, "prime_speed", "total") != "total":
+        # the restated derivatives are in the total-speed normalisation of the simulator
+        raise InputError(f"the base model {base_model.name!r} is a captive-test table (prime "
+                         "with the carriage speed, prime_speed = 'carriage'): a model is built "
+                         "on a base in the total-speed normalisation")
     if route not in ROUTES:
         raise InputError(f"route must be one of {', '.join(ROUTES)}, got {route!r}")
     chosen, left = dset.select()

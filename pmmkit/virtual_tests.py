@@ -36,9 +36,9 @@ model's own equations imply: a free-running simulation of the same model has
 * Abkowitz (:mod:`pmmkit.models.abkowitz`): F - C_rb is the polynomial (scaled with the
   instantaneous total speed, or with ``prime_speed="carriage"`` with the run's carriage speed:
   a captive-test table, as :mod:`pmmkit.synthetic` evaluates a derivative set) plus the
-  balancing thrust; with ``rigid_body_in_derivatives`` the
-  table's F has the rigid terms folded into Xvr, Yr, Nr ..., and subtracting C_rb takes them
-  out again (so the test measures the table's derivatives minus the rigid-body terms).
+  balancing thrust; with ``rigid_body_in_derivatives`` the table's F has the rigid terms folded
+  into Xvr, Yr, Nr ..., and subtracting C_rb takes them out again (so the test measures the
+  table's derivatives minus the rigid-body terms).
   M - M_rb holds -Xudot, -Yvdot, -Yrdot, -Nvdot, -Nrdot.
 * linear (:mod:`pmmkit.models.linear`): F holds (Yr - m u0) r with the linearised rigid-body
   term m u0 r, so F_H = Yv v + Yr r + Yd delta + m (u - u0) r: the captive force of that model

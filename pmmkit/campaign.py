@@ -167,7 +167,9 @@ class Run:
         None when the run does not say (the moments are then taken as about O, unless the
         file states another point, which is an error: its coordinates are the case's).
     rudder : float
-        Rudder angle delta, deg (> 0 turns to starboard).
+        Rudder angle delta, deg (> 0 turns to starboard): the absolute angle the run was made
+        at, as the rudder's scale (or a measured ``delta`` channel) reads it. 0 for a run
+        without a ``rudder`` key (see ``rudder_given``).
     radius : float or None
         Circular-motion radius, m; > 0 turns to starboard (r = U / R).
     loader : dict
@@ -175,6 +177,10 @@ class Run:
     files : tuple of Path
         Every file of the run (``file = [...]``: patches written by separate function objects,
         summed on their common time base; :mod:`pmmkit.io.parts`); ``(file,)`` otherwise.
+    rudder_given : bool
+        True when the run states a ``rudder`` key. A run without one is a hull run: with a
+        fitted rudder it sat at ``[setup] rudder_angle`` (the analysis fits it as it is, at
+        delta = 0 of its own fits; model building takes the rudder out at that angle).
     """
 
     index: int
@@ -196,6 +202,7 @@ class Run:
     radius: float | None = None
     loader: Mapping = field(default_factory=dict, compare=False)
     files: tuple = ()
+    rudder_given: bool = False
 
     @property
     def key(self) -> str:
@@ -781,7 +788,7 @@ def _parse_run(i: int, value, condition: Condition, channels: dict, fmt: dict, p
         moment_point=moment_point,
         rudder=_number(table, "rudder", path, where, default=0.0, limit=90.0, unit="deg"),
         radius=_number(table, "radius", path, where, nonzero=True, unit="m"),
-        loader=loader, files=tuple(files),
+        loader=loader, files=tuple(files), rudder_given="rudder" in table,
     )
 
 

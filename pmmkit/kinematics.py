@@ -521,7 +521,8 @@ def measured_motion(kind: str, t: np.ndarray, channels: Mapping[str, np.ndarray]
         _check_static(kind, out, U, drift, rudder, radius, pre)
     return Motion(t=t, x=out["x"], y=out["y"], psi=out["psi"], u=out["u"], v=out["v"],
                   r=out["r"], udot=out["udot"], vdot=out["vdot"], rdot=out["rdot"],
-                  delta=out["delta"], source="measured", channels=used, t0=t0_meas,
+                  delta=out["delta"], source="measured",
+                  channels=used + (("delta",) if "delta" in channels else ()), t0=t0_meas,
                   notes=tuple(notes))
 
 

@@ -116,6 +116,9 @@ class StaticRow:
         Their standard errors (same units; nan when not given).
     dof : float
         Degrees of freedom of the standard errors (inf when not given).
+    rudder_given : bool
+        True when the row has a rudder cell; a row without one (no column, or an empty cell)
+        is a hull run at ``[setup] rudder_angle``, its ``rudder`` 0.
     """
 
     label: str
@@ -128,6 +131,7 @@ class StaticRow:
     mean: dict
     se: dict
     dof: float = math.inf
+    rudder_given: bool = False
 
 
 @dataclass(frozen=True)
@@ -707,8 +711,10 @@ class _StaticReader(_Reader):
             why = f"a {k} row needs {need[k]}"
             drift = self.angle("drift", i, default=0.0,
                                need=why if k == "static_drift" else None)
-            rudder = self.angle("rudder", i, default=0.0,
+            rudder = self.angle("rudder", i, default=None,
                                 need=why if k == "static_rudder" else None)
+            rudder_given = rudder is not None
+            rudder = 0.0 if rudder is None else rudder
             radius = self.value("radius", i, fR, nonzero=True,
                                 need=why + " (m, > 0 to starboard)" if k == "circular_motion"
                                 else None)
@@ -728,7 +734,8 @@ class _StaticReader(_Reader):
             rows.append(StaticRow(label=labels[i], kind=k, line=int(self.lines[i]), U=U,
                                   drift=drift, rudder=rudder,
                                   radius=radius if k == "circular_motion" else None,
-                                  mean=mean, se=se, dof=self.dofs(i)))
+                                  mean=mean, se=se, dof=self.dofs(i),
+                                  rudder_given=rudder_given))
         if given_se and len(given_se) < 3:
             self.notes.append(f"standard errors given for {', '.join(given_se)} only")
         return SummaryTable(file=Path(self.file), type="static", values=self.values,

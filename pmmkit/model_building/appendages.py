@@ -12,6 +12,12 @@ each run's motion, at the model's scale and with its propeller at the revolution
   harmonics (PMM rows, one period sampled finely, in pmmkit's phase convention)
   (:meth:`AppendageForces.subtract_table`).
 
+The rudder is taken out at the angle it really had in each run (:func:`run_rudder`): a run's
+``rudder`` key (a table row's rudder cell) is the absolute rudder angle; a hull run, which
+gives none (static drift and circular motion without one, every PMM run), sat at the set-up's
+``rudder_angle``; a measured ``delta`` channel, when the motion is taken from the record, is
+the angle itself.
+
 The campaign is then analysed as usual and its derivatives are those of the hull alone, ready
 for the hull route; the rudder tests' residual derivatives measure how far the base's rudder
 model is from the tests.
@@ -29,10 +35,33 @@ from pmmkit.errors import InputError
 from pmmkit.kinematics import nominal_motion
 from pmmkit.models.base import ManoeuvringModel
 
-__all__ = ["AppendageForces", "at_scale", "PARTS"]
+__all__ = ["AppendageForces", "at_scale", "run_rudder", "PARTS"]
 
 PARTS = ("rudder", "propeller")
 _SAMPLES = 512  # per period: the base's forces are smooth, harmonics 1..K exact to round-off
+
+
+def run_rudder(run, hull_angle: float = 0.0) -> float:
+    """The rudder angle a run (or a static table row) was made at, deg.
+
+    Parameters
+    ----------
+    run : Run or StaticRow
+        With ``kind``, ``rudder`` (deg) and ``rudder_given`` (False: no rudder key or cell).
+    hull_angle : float
+        ``[setup] rudder_angle``, deg: the angle of the hull runs.
+
+    Returns
+    -------
+    float
+        The run's rudder key when it gives one (a static rudder run always does; a non-zero
+        ``rudder`` of a run built in code counts as given), else ``hull_angle``.
+    """
+    rudder = float(getattr(run, "rudder", 0.0) or 0.0)
+    if getattr(run, "rudder_given", False) or rudder != 0.0 \
+            or getattr(run, "kind", "") == "static_rudder":
+        return rudder
+    return float(hull_angle)
 
 
 def at_scale(base: ManoeuvringModel, ship) -> ManoeuvringModel:
@@ -59,10 +88,13 @@ class AppendageForces:
         U0, i.e. the model self-propulsion point of the base).
     parts : tuple of str
         Components taken out (default rudder and propeller).
+    rudder_angle : float
+        Rudder angle of the hull runs, deg (``[setup] rudder_angle``): the rudder of a run
+        without a rudder key is taken out at it (:func:`run_rudder`).
     """
 
     def __init__(self, base: ManoeuvringModel, U0: float, rps: float | None = None,
-                 parts=PARTS):
+                 parts=PARTS, rudder_angle: float = 0.0):
         if base.kind != "mmg":
             raise InputError(f"the rudder and propeller can only be taken out with an MMG "
                              f"base (its force model is split into parts); {base.name!r} is "
@@ -73,6 +105,7 @@ class AppendageForces:
         self.base = base
         self.U0 = float(U0)
         self.parts = tuple(parts)
+        self.rudder_angle = float(rudder_angle)
         self.prep = base.prepare(self.U0)
         self.rps = float(np.asarray(self.prep.info["propeller_rps"]).reshape(-1)[0])
         if self.prep.components is None:
@@ -92,14 +125,27 @@ class AppendageForces:
         return tuple(o.reshape(shape) for o in out)
 
     def subtract_record(self, prep) -> None:
-        """Take the parts' forces along a prepared run's motion out of its forces (in place)."""
+        """Take the parts' forces along a prepared run's motion out of its forces (in place):
+        at the measured rudder angle when the motion has a ``delta`` channel, else at the
+        run's rudder angle (:func:`run_rudder`)."""
         m = prep.motion
-        X, Y, N = self.forces(m.u, m.v, m.r, m.delta)
+        delta = m.delta
+        if "delta" not in m.channels:
+            # the nominal delta is the run's rudder key (0 without one): a hull run sat at
+            # the set-up's angle
+            delta = np.full(np.shape(m.t), math.radians(run_rudder(prep.run, self.rudder_angle)))
+        X, Y, N = self.forces(m.u, m.v, m.r, delta)
         prep.X = prep.X - X
         prep.Y = prep.Y - Y
         prep.N = prep.N - N
         prep.notes.append(f"the base's {' and '.join(self.parts)} forces ({self.base.name}, "
-                          f"{self.rps:.4g} rps) taken out sample by sample")
+                          f"{self.rps:.4g} rps{self._at(delta)}) taken out sample by sample")
+
+    def _at(self, delta) -> str:
+        """', rudder at D deg' when the rudder is taken out (D its mean angle, deg)."""
+        if "rudder" not in self.parts:
+            return ""
+        return f", rudder at {math.degrees(float(np.mean(delta))):.4g} deg"
 
     # -- tables -------------------------------------------------------------------------
     def _denominators(self, values, ship, U):
@@ -112,7 +158,8 @@ class AppendageForces:
         U = row.U if row.U is not None else self.U0
         beta = math.radians(row.drift)
         r = U / row.radius if row.radius else 0.0
-        F = self.forces(U * math.cos(beta), -U * math.sin(beta), r, math.radians(row.rudder))
+        delta = math.radians(run_rudder(row, self.rudder_angle))
+        F = self.forces(U * math.cos(beta), -U * math.sin(beta), r, delta)
         den = self._denominators(values, ship, U)
         mean = {ch: row.mean[ch] - float(F[i]) / den[ch] for i, ch in enumerate("XYN")}
         return replace(row, mean=mean)
@@ -120,8 +167,10 @@ class AppendageForces:
     def _harmonics_row(self, row, values, ship, yaw_mechanism):
         T = 2 * math.pi / row.omega
         t = np.arange(_SAMPLES) * (T / _SAMPLES)
+        # PMM runs are hull runs: the rudder at the set-up's angle
         mo = nominal_motion(row.kind, t, U=row.U, drift=row.drift, amplitude=row.amplitude,
-                            omega=row.omega, yaw_mechanism=yaw_mechanism)
+                            omega=row.omega, rudder=self.rudder_angle,
+                            yaw_mechanism=yaw_mechanism)
         F = self.forces(mo.u, mo.v, mo.r, mo.delta)
         den = self._denominators(values, ship, row.U)
         th = row.omega * t
@@ -151,5 +200,8 @@ class AppendageForces:
                          for r in table.rows)
         notes = list(table.notes) + [f"the base's {' and '.join(self.parts)} forces "
                                      f"({self.base.name}, {self.rps:.4g} rps) taken out of "
-                                     "every row along its nominal motion"]
+                                     "every row along its nominal motion"
+                                     + (f", the rudder of hull rows at {self.rudder_angle:g} deg"
+                                        if "rudder" in self.parts and self.rudder_angle
+                                        else "")]
         return replace(table, rows=rows, notes=notes)

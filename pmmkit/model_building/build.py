@@ -664,10 +664,6 @@ def _mmg_appended(dset: DerivativeSet, setup: dict, base, drop, keep_base, name,
                          "and propeller taken out, but the table does not name a campaign file "
                          "that exists (give the 'pmmkit analyze' output directory, whose "
                          "derivatives.json names it)", file=dset.results)
-    if abs(float(setup.get("rudder_angle", 0.0) or 0.0)) > 1e-9:
-        raise InputError(f"route mmg_appended: hull runs at a rudder angle of "
-                         f"{setup['rudder_angle']:g} deg are not supported (the rudder is taken "
-                         "out at the runs' own rudder keys)", key="setup.rudder_angle")
     campaign = load_campaign(dset.campaign)
     U0 = campaign.condition.U or dset.design_speed
     if U0 is None:
@@ -677,7 +673,10 @@ def _mmg_appended(dset: DerivativeSet, setup: dict, base, drop, keep_base, name,
                                   ("propeller", setup["propeller"] != "none")) if on)
     scaled = at_scale(base, campaign.ship)
     rps = setup.get("rps")
-    offset = AppendageForces(scaled, U0, rps=rps, parts=parts)
+    hull_angle = float(setup.get("rudder_angle", 0.0) or 0.0)
+    # the base's rudder leaves each run at the angle it had: its rudder key, or for the hull
+    # runs (no key) the set-up's rudder_angle
+    offset = AppendageForces(scaled, U0, rps=rps, parts=parts, rudder_angle=hull_angle)
     names = {v: k for k, v in _OPTION_NAMES.items()}
     overrides = {names[k]: v for k, v in dset.analysis_options.items() if k in names}
     with warnings.catch_warnings():
@@ -712,8 +711,12 @@ def _mmg_appended(dset: DerivativeSet, setup: dict, base, drop, keep_base, name,
             "tests'; --route whole_ship takes them from the tests")
     words = " and ".join(parts)
     build.notes.insert(0, f"the base's {words} forces ({scaled.name}, propeller at "
-                          f"{offset.rps:.4g} rps) were taken out of every run before the hull "
-                          "fit, so they are not counted twice")
+                          f"{offset.rps:.4g} rps"
+                          + (f"; the rudder of the hull runs at {hull_angle:g} deg, of the "
+                             "others at their rudder keys" if "rudder" in parts and hull_angle
+                             else "")
+                          + ") were taken out of every run before the hull fit, so they are "
+                          "not counted twice")
     for k, t in build.terms.items():
         if t.origin == "captive":
             build.terms[k] = replace(t, how="; ".join(

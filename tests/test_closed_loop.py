@@ -92,7 +92,16 @@ def truth():
     return model, indices(model)
 
 
+APPENDED_2DEG = APPENDED.replace("rudder_angle = 0.0", "rudder_angle = 2.0")
+_ANALYSED: dict = {}
+
+
 def analysed(tmp_path_factory, model, setup, drive, noise="", form="records"):
+    """The plan's virtual campaign analysed (once per module for the same arguments: the
+    tests only read it)."""
+    key = (model.name, setup, drive, noise, form)
+    if key in _ANALYSED:
+        return _ANALYSED[key]
     text = PLAN.format(setup=setup, drive=drive, form=form) + (RUDDER_TESTS if setup != BARE
                                                                else "")
     text += noise
@@ -101,7 +110,8 @@ def analysed(tmp_path_factory, model, setup, drive, noise="", form="records"):
     write_campaign(virtual_campaign(model, plan), out)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return analyse_campaign(out / "campaign.toml")
+        _ANALYSED[key] = analyse_campaign(out / "campaign.toml")
+    return _ANALYSED[key]
 
 
 def assert_close(got, want, rel, deg):
@@ -188,6 +198,85 @@ def test_appended_hull_from_summary_tables_on_a_real_yaw_drive(tmp_path_factory,
     build = build_model(derivative_set_of(a), model, warn=False)
     assert build.route == "mmg_appended"
     assert_close(indices(build.model), want, rel=1e-3, deg=0.02)
+
+
+def test_virtual_hull_runs_sit_at_the_setup_rudder_angle():
+    """[setup] rudder_angle = 2: the generator puts the rudder of every run without a rudder
+    key at 2 deg: the straight run's forces are the model's own force equations at delta = 2
+    deg (evaluated here directly), not at 0; rudder runs stay at their absolute keys."""
+    import math
+    from dataclasses import replace
+
+    import numpy as np
+
+    model = load_model("kvlcc2-model")
+    text = PLAN.format(setup=APPENDED_2DEG, drive="ideal", form="records") + RUDDER_TESTS
+    vc = virtual_campaign(model, parse_plan(tomllib.loads(text)))
+    U = 1.179
+    straight = next(r for r in vc.runs if r.spec.kind == "static_drift" and r.spec.drift == 0)
+    assert straight.spec.rudder is None
+    np.testing.assert_allclose(straight.motion.delta, math.radians(2.0), rtol=0, atol=1e-15)
+    # the model's force equations at the campaign's revolutions
+    used = model.copy()
+    used.operation = replace(used.operation, propeller_rps=vc.setup.rps)
+    prep = used.prepare(U)
+    def forces(delta):
+        return [float(np.asarray(f).reshape(-1)[0])
+                for f in prep.forces(*np.array([[U], [0.0], [0.0], [delta]]))]
+    F2, F0 = forces(math.radians(2.0)), forces(0.0)
+    got = [float(np.mean(f)) for f in straight.hydrodynamic]
+    np.testing.assert_allclose(got, F2, rtol=1e-9, atol=1e-9)
+    assert abs(got[1] - F0[1]) > 1.0  # the rudder at 2 deg is seen (Y ~ -5 N)
+    yaw = next(r for r in vc.runs if r.spec.kind == "pure_yaw")
+    np.testing.assert_allclose(yaw.motion.delta, math.radians(2.0), rtol=0, atol=1e-15)
+    rud = next(r for r in vc.runs if r.spec.kind == "static_rudder" and r.spec.rudder == 5.0)
+    np.testing.assert_allclose(rud.motion.delta, math.radians(5.0), rtol=0, atol=1e-15)
+
+
+@pytest.mark.parametrize("form", ["records", "tables"])
+def test_appended_hull_with_the_rudder_at_2_deg_in_the_hull_runs(tmp_path_factory, truth, form):
+    """Hull runs (drift, PMM) with the rudder at a neutral 2 deg ([setup] rudder_angle), rudder
+    runs at their absolute keys: the MMG route takes the base's rudder out at 2 deg from the
+    hull runs (records and summary-table rows) and at the key from the rudder runs, and the
+    loop closes exactly. Taken out at 0 deg instead, the model is 3 % off in advance and 2
+    deg in the 10/10 overshoot (measured)."""
+    model, want = truth
+    a = analysed(tmp_path_factory, model, APPENDED_2DEG, "ideal", form=form)
+    assert a.campaign.setup.rudder_angle == 2.0
+    assert bool(a.tables) == (form == "tables")
+    build = build_model(derivative_set_of(a), model, warn=False)
+    assert build.route == "mmg_appended"
+    assert "the rudder of the hull runs at 2 deg" in build.notes[1]
+    assert float(build.model.R0) == pytest.approx(float(model.R0), rel=1e-6)
+    assert_close(indices(build.model), want, rel=1e-3, deg=0.02)
+
+
+def test_whole_ship_model_delta_is_the_absolute_rudder_angle(tmp_path_factory, truth):
+    """Whole-ship route with the hull runs at 2 deg: their terms (Y0, N0, X0) hold the rudder's
+    force at 2 deg and are moved to delta = 0 with the table's rudder terms (Y0 - Yd d0 -
+    Yddd d0^3 ...), so the model is the one of the same tests at 0 deg: turns within 0.5 %,
+    overshoots within 0.25 deg (unmoved: 10/10 first overshoot 2.2 deg off, measured; the
+    rest is the cubic's misfit of the MMG rudder at small angles)."""
+    import math
+
+    model, _ = truth
+    builds = {}
+    for setup in (APPENDED, APPENDED_2DEG):
+        a = analysed(tmp_path_factory, model, setup, "ideal")
+        builds[setup] = build_model(derivative_set_of(a), model, route="whole_ship",
+                                    check=False, warn=False)
+    b0, b2 = builds[APPENDED], builds[APPENDED_2DEG]
+    assert any("moved to delta = 0" in n for n in b2.notes)
+    assert not any("moved to delta" in n for n in b0.notes)
+    # the shift, recomputed from the table: Y0 = Y0 (static drift, at 2 deg) - Yd d0 - Yddd d0^3
+    t, d0 = b2.terms, math.radians(2.0)
+    for F in "YN":
+        shift = t[f"{F}d"].value * d0 + t[f"{F}ddd"].value * d0 ** 3
+        assert t[f"{F}0"].value == pytest.approx(t[f"{F}0"].table_value - shift, rel=1e-12)
+        assert abs(t[f"{F}0"].value - b0.terms[f"{F}0"].value) < 0.1 * abs(shift)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert_close(indices(b2.model), indices(b0.model), rel=5e-3, deg=0.25)
 
 
 @pytest.mark.xfail(strict=True, reason="a cubic Abkowitz polynomial of the whole ship does "

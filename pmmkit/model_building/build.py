@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pmmkit.conventions import parse_name, sname_to_mmg
+from pmmkit.conventions import canonical_name, parse_name, sname_to_mmg
 from pmmkit.errors import InputError, PmmkitWarning
 from pmmkit.model_building.inputs import DerivativeSet, Estimate, read_derivative_set
 from pmmkit.model_building.normalisation import Restated, restate
@@ -51,6 +51,8 @@ ROUTES = ("auto", "hull", "whole_ship", "mmg_appended")
 _SELF_PROPULSION = ("model_self_propulsion", "ship_self_propulsion")
 _ASYMMETRY = ("Y0", "N0")
 _MMG_DROPPED = ("Yrdot", "Nvdot")
+# Test kinds whose runs may be hull runs (no rudder key): at [setup] rudder_angle.
+_HULL_RUN_SOURCES = ("static_drift", "pure_sway", "pure_yaw", "yaw_drift", "circular_motion")
 # Speed derivatives a whole-ship model takes from the base when the table has none; the
 # rudder ones scaled by the table's Yd/Nd (the base gives their relative change with speed).
 _BASE_SPEED = ("Xu", "Xuu", "Xuuu", "Yuv", "Nuv", "Yur", "Nur")
@@ -534,6 +536,79 @@ class _Builder:
             return float(np.asarray(ders[name])), f"the base {base.name!r}"
         return None
 
+    def _at_zero_rudder(self, restated: dict[str, Restated]) -> dict[str, Restated]:
+        """The hull runs' terms moved from the rudder angle they were run at to delta = 0.
+
+        Hull runs (no rudder key: static drift, PMM, circular motion without one) sat at
+        ``rudder_angle`` = d0, so a term T_s of theirs (s the states, no d) measured
+        T_s + T_sd d0 + T_sdd d0^2 + T_sddd d0^3 (Y0 holds the rudder's Yd d0, Xv the Xvd d0);
+        the rudder runs' keys are absolute angles. The model's delta is the absolute rudder
+        angle, so the rudder terms of the table (same normalisation) are taken back out. A
+        test kind whose own fit has rudder terms (circular motion with and without rudder
+        keys) cannot be moved: a warning says so.
+        """
+        d0_deg = float(self.setup.get("rudder_angle", 0.0) or 0.0)
+        if abs(d0_deg) < 1e-9:
+            return restated
+        d0 = math.radians(d0_deg)
+        with_rudder = {e.source for e in self.dset.estimates
+                       if "d" in parse_name(e.name).states}
+        out, moved, mixed = dict(restated), [], set()
+        for n, r in restated.items():
+            term = parse_name(n)
+            src = r.estimate.source
+            if (src not in _HULL_RUN_SOURCES or "d" in term.states
+                    or any("dot" in x for x in term.states) or (term.constant and term.states)):
+                continue
+            if src in with_rudder:
+                mixed.add(src)
+                continue
+            stem = term.force + "".join(term.states)
+            shift, used = 0.0, []
+            for k in (1, 2, 3):
+                rn = canonical_name(stem + "d" * k)
+                if rn in restated:
+                    shift += restated[rn].value * d0 ** k
+                    used.append(f"{rn} d0^{k}" if k > 1 else f"{rn} d0")
+            if not used:
+                continue
+            how = (f"{src} runs at the rudder angle d0 = {d0_deg:g} deg of the hull runs -> "
+                   f"delta = 0: {n} - ({' + '.join(used)}) = {r.value:.4g} - {shift:.4g}")
+            out[n] = replace(r, value=r.value - shift,
+                             conversion="; ".join(x for x in (r.conversion, how) if x))
+            moved.append(n)
+        if moved:
+            self.notes.append(f"the hull runs had the rudder at {d0_deg:g} deg (the rudder "
+                              "runs' keys are absolute angles): " + ", ".join(moved)
+                              + " moved to delta = 0 with the table's rudder terms, so the "
+                              "model's delta is the absolute rudder angle")
+        mixed = {k for k in mixed if self._has_hull_runs(k) is not False}
+        if mixed:
+            self.warnings.append(
+                "the hull runs had the rudder at " f"{d0_deg:g} deg, and the fits of "
+                + ", ".join(sorted(mixed)) + " combine runs at their rudder keys with runs "
+                "without one (if any), taken at delta = 0 there: give those runs rudder = "
+                f"{d0_deg:g} (the angle they had), or their terms are biased by the rudder's "
+                f"force at {d0_deg:g} deg")
+        return out
+
+    def _has_hull_runs(self, kind: str) -> bool | None:
+        """True when the campaign has runs (or static table rows) of this kind without a
+        rudder key, None when the campaign is not known."""
+        from pmmkit.campaign import load_campaign
+
+        path = self.dset.campaign
+        if path is None or not Path(path).is_file():
+            return None
+        campaign = load_campaign(path)
+        if any(r.kind == kind and not r.rudder_given for r in campaign.runs):
+            return True
+        for spec in campaign.tables:
+            if spec.type == "static" and any(row.kind == kind and not row.rudder_given
+                                             for row in spec.load().rows):
+                return True
+        return False
+
     def whole_ship(self, operation=None) -> ModelBuild:
         from pmmkit.model_building.speed import base_speed_terms
         from pmmkit.models.abkowitz import MASS_TERMS, AbkowitzModel
@@ -575,6 +650,7 @@ class _Builder:
         restated, notes = restate(used, self.by_source, "abkowitz", speed_terms=speed,
                                   total_speed=self.dset.total_speed)
         self.notes += notes
+        restated = self._at_zero_rudder(restated)
         self.significance(used)
         ders = {n: r.value for n, r in restated.items()}
         terms = {n: self.origin(n, ders[n], r) for n, r in restated.items()}
@@ -629,10 +705,6 @@ class _Builder:
             raise InputError("the whole-ship model lacks " + ", ".join(missing_req)
                              + " (primary derivatives of the static drift, pure yaw and static "
                                "rudder tests)", file=self.dset.results)
-        if abs(float(self.setup.get("rudder_angle", 0.0))) > 1e-9:
-            self.warnings.append(f"the hull runs had the rudder at "
-                                 f"{self.setup['rudder_angle']:g} deg: the model takes delta as "
-                                 "measured from that angle")
         terms["mass"] = TermOrigin("mass", ship.mass, "rigid_body", how=f"kg, {ship_how} ship")
         terms["Iz"] = TermOrigin("Iz", ship.Iz, "rigid_body", how=f"kg m^2 about O, {ship_how} ship")
         terms["xG"] = TermOrigin("xG", ship.xG, "rigid_body", how=f"m, {ship_how} ship")

@@ -15,7 +15,7 @@ import numpy as np
 from pmmkit.errors import InputError
 
 __all__ = ["ForceRecord", "Provenance", "FORCE_CHANNELS", "MOTION_CHANNELS", "CHANNELS",
-           "SI_UNITS"]
+           "SI_UNITS", "time_word"]
 
 FORCE_CHANNELS = ("X", "Y", "N", "Z", "K", "M")
 MOTION_CHANNELS = ("x", "y", "psi", "u", "v", "r", "delta", "rpm")
@@ -24,6 +24,12 @@ CHANNELS = FORCE_CHANNELS + MOTION_CHANNELS
 SI_UNITS = {"time": "s", "X": "N", "Y": "N", "Z": "N", "N": "N m", "K": "N m", "M": "N m",
             "x": "m", "y": "m", "psi": "rad", "u": "m/s", "v": "m/s", "r": "rad/s",
             "delta": "rad", "rpm": "1/min"}
+
+
+def time_word(time_unit: str = "s") -> str:
+    """The unit written after times and durations in messages: ``"s"``, or ``"iterations"``
+    for a time axis that counts a steady solver's iterations (``Provenance.time_unit``)."""
+    return "iterations" if time_unit == "iteration" else "s"
 
 
 @dataclass(frozen=True)

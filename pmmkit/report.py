@@ -1081,7 +1081,7 @@ class _Report:
                 file = r.get("file", "") + (f":{r['line']}" if r.get("line") else "")
                 cells = [_esc(r.get("label")), f"<code>{_path(file)}</code>",
                          _esc(_layout_text(r.get("layout", ""))), _fmt(r.get("samples")),
-                         _fmt(r.get("duration_s")), _dt_text(r),
+                         _fmt(r.get("duration_s")) + _iterations(r), _dt_text(r),
                          _fmt(len(seg)) if isinstance(seg, list) else "&ndash;",
                          f"{_fmt(r.get('duplicates_dropped'))} / {_fmt(r.get('nan_rows'))}"
                          if "duplicates_dropped" in r else "&ndash;",
@@ -1198,19 +1198,25 @@ def _beta(v_prime):
         if _finite(v_prime) else "&ndash;"
 
 
+def _iterations(r: Mapping) -> str:
+    """' iterations' after the times of a run whose record counts a steady solver's
+    iterations (the columns say s)."""
+    return " iterations" if r.get("time_unit") == "iteration" else ""
+
+
 def _dt_text(r: Mapping) -> str:
     a, b = r.get("dt_min_s"), r.get("dt_max_s")
     if not _finite(a):
         return "&ndash;"
     if _finite(b) and abs(b - a) > 1e-9 * max(abs(a), 1e-30):
-        return f"{_fmt(a, 3)}&ndash;<wbr>{_fmt(b, 3)}"
-    return _fmt(a, 3)
+        return f"{_fmt(a, 3)}&ndash;<wbr>{_fmt(b, 3)}" + _iterations(r)
+    return _fmt(a, 3) + _iterations(r)
 
 
 def _window_text(r: Mapping, f: Mapping) -> str:
     w = r.get("window_s") or f.get("window")
     if isinstance(w, (list, tuple)) and len(w) == 2 and all(_finite(x) for x in w):
-        return f"{_fmt(w[0], 3)}&ndash;<wbr>{_fmt(w[1], 3)}"
+        return f"{_fmt(w[0], 3)}&ndash;<wbr>{_fmt(w[1], 3)}" + _iterations(r)
     return "&ndash;"
 
 

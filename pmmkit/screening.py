@@ -65,7 +65,7 @@ def _fmt_times(t: np.ndarray, idx: np.ndarray) -> str:
 
 
 def screen_window(t: np.ndarray, channels: dict, *, where: str,
-                  forces=("X", "Y", "N"), oscillating=()) -> Screen:
+                  forces=("X", "Y", "N"), oscillating=(), unit: str = "s") -> Screen:
     """Dead force channels and gross outliers of every channel in an analysis window.
 
     Parameters
@@ -81,6 +81,8 @@ def screen_window(t: np.ndarray, channels: dict, *, where: str,
         sample (a steady test without noise still gives a non-zero force).
     oscillating : sequence of str
         Channels that must vary (Y and N of a PMM run): constant at any value is dead.
+    unit : str
+        What the time axis counts, for the messages: "s", or "iterations" (a steady solver).
 
     Returns
     -------
@@ -110,7 +112,7 @@ def screen_window(t: np.ndarray, channels: dict, *, where: str,
             vals = ", ".join(f"{x[i]:.3g}" for i in idx[:5])
             out.warnings.append(
                 f"{where}: {idx.size} gross outlier(s) in channel {name} left out of the "
-                f"analysis, at t = {_fmt_times(t, idx)} s (values {vals} {_UNITS.get(name, '')}; "
+                f"analysis, at t = {_fmt_times(t, idx)} {unit} (values {vals} {_UNITS.get(name, '')}; "
                 f"the other samples lie within {lo:.4g} .. {hi:.4g}): a logger glitch or a "
                 "corrupt row?")
             keep &= ~bad
@@ -135,16 +137,18 @@ def screen_window(t: np.ndarray, channels: dict, *, where: str,
     return out
 
 
-def find_holes(t: np.ndarray, *, where: str) -> list[str]:
+def find_holes(t: np.ndarray, *, where: str, unit: str = "s") -> list[str]:
     """Messages for the holes in a time base: steps ``HOLE_FACTOR`` times longer than the
     median step and than the steps around them.
 
     Parameters
     ----------
     t : ndarray
-        Sample times, s (increasing).
+        Sample times, s (increasing), or iterations.
     where : str
         Prefix of the messages.
+    unit : str
+        What the time axis counts, for the messages: "s", or "iterations" (a steady solver).
     """
     if t.size < 4:
         return []
@@ -161,9 +165,9 @@ def find_holes(t: np.ndarray, *, where: str) -> list[str]:
     msgs = []
     for i in holes[:5]:
         step = max(float(np.median(dt[near[np.searchsorted(cand, i)]])), typical)
-        msgs.append(f"{where}: a hole of {dt[i]:.4g} s in the record between t = {t[i]:.6g} s "
-                    f"and {t[i + 1]:.6g} s (about {dt[i] / step - 1:.0f} samples missing at the "
-                    f"step of {step:.3g} s around it: rows missing from the file, or dropped "
+        msgs.append(f"{where}: a hole of {dt[i]:.4g} {unit} in the record between t = "
+                    f"{t[i]:.6g} {unit} and {t[i + 1]:.6g} {unit} (about {dt[i] / step - 1:.0f} "
+                    f"samples missing at the step of {step:.3g} {unit} around it: rows missing from the file, or dropped "
                     "because a channel was empty there); the samples on both sides are used")
     if holes.size > 5:
         msgs.append(f"{where}: {holes.size} holes in the record in all")

@@ -51,7 +51,8 @@ class Setup:
         self-propulsion point (thrust = model resistance - ``tow_force``), revolutions held.
     rudder_angle : float or None
         Rudder angle of the hull runs (static drift, PMM, circular motion without a rudder
-        key), deg; 0 by default with a fitted rudder, None without a rudder.
+        key), deg; 0 by default with a fitted rudder, None without a rudder. A run's own
+        ``rudder`` key is the absolute angle of that run, not one relative to this.
     rps : float or None
         Propeller revolutions, 1/s (as set or measured); None when not stated.
     tow_force : float or None

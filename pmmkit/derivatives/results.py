@@ -17,6 +17,7 @@ import pandas as pd
 from scipy import stats
 
 from pmmkit.errors import PmmkitWarning
+from pmmkit.record import time_word
 
 __all__ = ["Derivative", "Refusal", "RunResult", "DerivativeTable", "DERIVATIVE_COLUMNS",
            "t_interval", "json_safe", "refusal_lines"]
@@ -182,6 +183,9 @@ class RunResult:
         say why).
     speed_ratio : (float, float) or None
         On a total-speed result: min and max of V/U = sqrt(u^2 + v^2)/U over the run.
+    time_unit : str
+        The record's time axis: "s", or "iteration" (a steady solver's iteration count; the
+        window is then in iterations).
     """
 
     label: str
@@ -202,6 +206,7 @@ class RunResult:
     cubic_share: dict = field(default_factory=dict)
     total_speed: "RunResult | None" = None
     speed_ratio: tuple[float, float] | None = None
+    time_unit: str = "s"
 
     @property
     def omega_prime(self) -> float | None:
@@ -234,7 +239,8 @@ class RunResult:
                      "shown as se_hac)")
         else:
             head += (f"; {self.method}, {self.motion_source} motion, window "
-                     f"{self.window[0]:.4g} .. {self.window[1]:.4g} s ({self.n_periods} "
+                     f"{self.window[0]:.4g} .. {self.window[1]:.4g} {time_word(self.time_unit)} "
+                     f"({self.n_periods} "
                      f"{'periods' if self.omega else 'blocks'})")
         parts = [head, "=" * len(head)]
         for ch, est in self.coefficients.items():

@@ -32,7 +32,7 @@ from pmmkit.harmonics import MIN_PERIODS, Window, analysis_window
 from pmmkit.inertia import hydrodynamic_from_total
 from pmmkit.kinematics import (KINDS, PERIODIC_KINDS, Motion, measured_motion,
                                motion_channels_present, nominal_motion)
-from pmmkit.record import ForceRecord
+from pmmkit.record import ForceRecord, time_word
 from pmmkit.screening import find_holes, screen_window
 from pmmkit.ship import Ship
 
@@ -156,6 +156,8 @@ class PreparedRun:
     #: what :mod:`pmmkit.screening` found (messages), and the force channels found dead
     warnings: list = field(default_factory=list)
     dead_channels: tuple = ()
+    #: the record's time axis: "s", or "iteration" (a steady solver's iteration count)
+    time_unit: str = "s"
 
     @property
     def n_cycles(self) -> int:
@@ -239,21 +241,23 @@ def _mser_start(t: np.ndarray, channels: list[np.ndarray], n_bins: int = 100) ->
     return float(edges[best])
 
 
-def _static_window(t, forces, t_start, t_end, extra, pre) -> tuple[float, float, np.ndarray, str]:
+def _static_window(t, forces, t_start, t_end, extra, pre, unit: str = "s"
+                   ) -> tuple[float, float, np.ndarray, str]:
+    # unit: what the time axis counts in messages, "s" or "iterations" (record.time_word)
     t0r, t1r = float(t[0]), float(t[-1])
     note = ""
     if t_start is not None:
         if not t0r - 1e-12 <= t_start < t1r:
-            raise InputError(f"{pre}t_start = {t_start:g} s is outside the record "
-                             f"({t0r:g} .. {t1r:g} s)", key="t_start")
+            raise InputError(f"{pre}t_start = {t_start:g} {unit} is outside the record "
+                             f"({t0r:g} .. {t1r:g} {unit})", key="t_start")
         t_a = max(float(t_start), t0r)
     else:
         t_a = _mser_start(t, forces)
         if t_a > t0r:
-            note = f"start-up transient to t = {t_a:.4g} s excluded (MSER rule)"
+            note = f"start-up transient to t = {t_a:.4g} {unit} excluded (MSER rule)"
     t_b = t1r if t_end is None else min(float(t_end), t1r)
     if t_b <= t_a:
-        raise InputError(f"{pre}empty analysis window {t_a:g} .. {t_b:g} s", key="t_end")
+        raise InputError(f"{pre}empty analysis window {t_a:g} .. {t_b:g} {unit}", key="t_end")
     if extra:
         Te = 2.0 * math.pi / min(extra.values())
         nw = int(math.floor((t_b - t_a) / Te * (1 + 1e-9)))
@@ -363,6 +367,8 @@ def prepare_run(run, record: ForceRecord, ship: Ship, condition=None, *,
                          "channels.time = {unit = \"s\"})", file=where, key=f"{key}.file")
 
     t = record.time
+    time_unit = getattr(record.provenance, "time_unit", "s")
+    unit = time_word(time_unit)
     extra = wave_frequencies(condition, U, n_wave_harmonics) if n_wave_harmonics else {}
     notes: list[str] = []
     if kind in PERIODIC_KINDS:
@@ -375,7 +381,7 @@ def prepare_run(run, record: ForceRecord, ship: Ship, condition=None, *,
     else:
         raw = [record[c] for c in ("X", "Y", "N")]
         t_a, t_b, edges, note = _static_window(t, raw, _get(run, "t_start"), _get(run, "t_end"),
-                                               extra, pre)
+                                               extra, pre, unit)
         if note:
             notes.append(note)
         m = slice(int(np.searchsorted(t, t_a - 1e-12, side="left")),
@@ -386,11 +392,11 @@ def prepare_run(run, record: ForceRecord, ship: Ship, condition=None, *,
     # (a symmetric hull at zero drift, rudder and rate may well read Y = N = 0 exactly)
     at_rest = kind not in PERIODIC_KINDS and drift == 0 and rudder == 0 and radius is None
     screen = screen_window(tw, chans, where=pre, forces=() if at_rest else ("X", "Y", "N"),
-                           oscillating=("Y", "N") if kind in PERIODIC_KINDS else ())
+                           oscillating=("Y", "N") if kind in PERIODIC_KINDS else (), unit=unit)
     if screen.keep is not None:
         tw = tw[screen.keep]
         chans = {k: v[screen.keep] for k, v in chans.items()}
-    found = find_holes(t, where=pre) + screen.warnings
+    found = find_holes(t, where=pre, unit=unit) + screen.warnings
     stated = dict(U=U, drift=drift, amplitude=amplitude, omega=omega, t0=t0, rudder=rudder,
                   radius=radius)
     present = motion_channels_present(kind, chans) if prefer_measured else ()
@@ -415,4 +421,4 @@ def prepare_run(run, record: ForceRecord, ship: Ship, condition=None, *,
                        window=(t_a, t_b), edges=edges, X=X, Y=Y, N=N, motion=motion,
                        extra=extra, omega=omega, t0=motion.t0 if present else t0,
                        amplitude=amplitude, drift=drift, sinusoidal=not present and yaw_mechanism == "ideal", notes=notes,
-                       warnings=found, dead_channels=screen.dead)
+                       warnings=found, dead_channels=screen.dead, time_unit=time_unit)

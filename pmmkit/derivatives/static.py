@@ -113,7 +113,8 @@ def analyse_static_run(prep: PreparedRun) -> RunResult:
     return RunResult(label=prep.label, kind=prep.kind, U=prep.U, omega=None, method="mean",
                      window=prep.window, n_periods=prep.n_cycles, states=states,
                      coefficients={ch: f.select(["mean"]) for ch, f in fits.items()},
-                     fits=fits, motion_source=m.source, L=prep.L, notes=list(prep.notes))
+                     fits=fits, motion_source=m.source, L=prep.L, notes=list(prep.notes),
+                     time_unit=prep.time_unit)
 
 
 # -- speeds and ranges ---------------------------------------------------------------------

@@ -65,7 +65,9 @@ ANALYSIS_KEYS = {"harmonics": (int, None), "method": (str, ("auto", "fourier", "
                  "third_harmonic": (str, ("auto", "on", "off")),
                  # ranges of the static fits: |beta|, |delta| in deg, |r'| = L/|R|
                  "drift_max": (float, None), "rudder_max": (float, None),
-                 "yaw_rate_max": (float, None)}
+                 "yaw_rate_max": (float, None),
+                 # steady-state regression of all static and circular-motion runs
+                 "steady_order": (int, None), "steady_speed_order": (int, None)}
 _CONDITION_KEYS = ("name", "U", "depth", "waves")
 _WAVE_KEYS = ("height", "length", "period", "omega", "heading")
 _FORMAT_KEYS = ("layout", "delimiter", "decimal", "force_kind", "coefficients")
@@ -643,6 +645,12 @@ def _parse_analysis(value, path) -> dict:
         if typ is str:
             val = _string(table, key, path, "analysis", choices=choices)
         out[key] = val
+    from pmmkit.derivatives.steady import MAX_ORDER, MAX_SPEED_ORDER
+
+    for key, top in (("steady_order", MAX_ORDER), ("steady_speed_order", MAX_SPEED_ORDER)):
+        if key in out and out[key] > top:
+            raise InputError(f"expected an integer 0 .. {top}, got {out[key]}", file=path,
+                             key=f"analysis.{key}")
     if "harmonics" in out and out["harmonics"] < 3:
         raise InputError(f"harmonics must be at least 3, got {out['harmonics']}", file=path,
                          key="analysis.harmonics")

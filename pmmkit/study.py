@@ -52,7 +52,8 @@ _OPTION_NAMES = {"harmonics": "n_harmonics", "method": "method",
                  "symmetric": "symmetric", "wave_harmonics": "n_wave_harmonics",
                  "third_harmonic": "third_harmonic",
                  "drift_max": "drift_max", "rudder_max": "rudder_max",
-                 "yaw_rate_max": "yaw_rate_max"}
+                 "yaw_rate_max": "yaw_rate_max", "steady_order": "steady_order",
+                 "steady_speed_order": "steady_speed_order"}
 
 
 def analysis_options(campaign: Campaign, overrides: Mapping | None = None) -> dict:

@@ -20,7 +20,9 @@ from pmmkit.derivatives.static import (STATIC_KINDS, analyse_static_run,
                                        combine_circular_motion, combine_static_drift,
                                        combine_static_rudder)
 from pmmkit.derivatives.static import design_speed as design_speed_of
-from pmmkit.derivatives.static import range_limits
+from pmmkit.derivatives.static import _in_range, range_limits
+from pmmkit.derivatives.steady import SOURCE as STEADY_SOURCE
+from pmmkit.derivatives.steady import combine_steady
 from pmmkit.derivatives.total_speed import (total_speed_info, total_speed_rows,
                                             total_speed_tables)
 from pmmkit.errors import InputError, PmmkitWarning
@@ -181,7 +183,8 @@ def analyse_runs(runs_with_records: Iterable, ship: Ship, condition=None, *,
                  warn: bool = True, results: Iterable[RunResult] = (),
                  third_harmonic: str = "auto", drift_max: float | None = None,
                  rudder_max: float | None = None, yaw_rate_max: float | None = None,
-                 force_offset=None) -> CampaignResults:
+                 force_offset=None, steady_order: int = 0, steady_speed_order: int = 2
+                 ) -> CampaignResults:
     """Derivatives of a campaign from its runs and records (and summary-table rows).
 
     Parameters
@@ -222,6 +225,12 @@ def analyse_runs(runs_with_records: Iterable, ship: Ship, condition=None, *,
         Static fits only over the runs with |beta|, |delta| up to this, deg (default: all).
     yaw_rate_max : float, optional
         Static fits only over the runs with |r'| = L/|R| up to this (default: all).
+    steady_order : int
+        Highest total order of the steady-state regression of every static and
+        circular-motion run (:mod:`pmmkit.derivatives.steady`, source ``steady_regression``);
+        0 (default): none.
+    steady_speed_order : int
+        Highest power of du' in it.
     force_offset : callable, optional
         ``force_offset(prep)`` changes a prepared run's forces in place before its fits, e.g.
         to take a base model's rudder and propeller out
@@ -267,13 +276,17 @@ def analyse_runs(runs_with_records: Iterable, ship: Ship, condition=None, *,
     ranges = dict(drift_max=drift_max, rudder_max=rudder_max, yaw_rate_max=yaw_rate_max)
     tables = combine_results(analysed + given, symmetric=symmetric, yaw_drift_preps=yaw_drift_preps,
                              third_harmonic=third_harmonic,
-                             design_speed=getattr(condition, "U", None), **ranges)
+                             design_speed=getattr(condition, "U", None), steady_order=steady_order,
+                             steady_speed_order=steady_speed_order, **ranges)
     if dead:
         _refuse_dead_channels(tables, dead)
     name = str(getattr(condition, "name", "") or "") if condition is not None else ""
     shown = {k: v for k, v in opts.items() if k != "force_offset"}
     out = CampaignResults(tables, ship, name, {**shown, "symmetric": symmetric,
                                                "third_harmonic": third_harmonic,
+                                               **({"steady_order": steady_order,
+                                                   "steady_speed_order": steady_speed_order}
+                                                  if steady_order else {}),
                                                **{k: v for k, v in ranges.items()
                                                   if v is not None}})
     out.total_speed = total_speed_tables(analysed + given, symmetric=symmetric,
@@ -312,7 +325,8 @@ def _refuse_dead_channels(tables: dict, dead: dict) -> None:
 def combine_results(results: Iterable[RunResult], *, symmetric: bool = False,
                     yaw_drift_preps=None, third_harmonic: str = "auto",
                     design_speed: float | None = None, drift_max: float | None = None,
-                    rudder_max: float | None = None, yaw_rate_max: float | None = None
+                    rudder_max: float | None = None, yaw_rate_max: float | None = None,
+                    steady_order: int = 0, steady_speed_order: int = 2
                     ) -> dict[str, DerivativeTable]:
     """Group run results by test kind and estimate each kind's derivatives across its runs.
 
@@ -334,11 +348,15 @@ def combine_results(results: Iterable[RunResult], *, symmetric: bool = False,
         (:mod:`pmmkit.derivatives.static`).
     drift_max, rudder_max, yaw_rate_max : float, optional
         Ranges of the static fits (deg, deg, r').
+    steady_order, steady_speed_order : int
+        The steady-state regression (:func:`pmmkit.derivatives.steady.combine_steady`) of
+        the static and circular-motion runs within those ranges; ``steady_order`` 0: none.
 
     Returns
     -------
     dict of str to DerivativeTable
-        Test kind -> derivatives, in the order of :data:`pmmkit.kinematics.KINDS`.
+        Test kind -> derivatives, in the order of :data:`pmmkit.kinematics.KINDS`, then
+        ``steady_regression`` when asked for.
     """
     groups: dict[str, list[RunResult]] = {k: [] for k in KINDS}
     for res in results:
@@ -378,4 +396,10 @@ def combine_results(results: Iterable[RunResult], *, symmetric: bool = False,
     for kind in KINDS:  # pure yaw before yaw with drift, which may follow its decision
         if groups[kind]:
             out[kind] = combine[kind](groups[kind])
+    steady = [r for kind in STATIC_KINDS for r in groups[kind]
+              if _in_range(r, range_limits(drift_max, rudder_max, yaw_rate_max))]
+    if steady_order and steady:
+        out[STEADY_SOURCE] = combine_steady(steady, design_speed=U0, design_speed_how=how,
+                                            order=steady_order, speed_order=steady_speed_order,
+                                            symmetric=symmetric)
     return out

@@ -39,6 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from pmmkit.conventions import canonical_name, parse_name, sname_to_mmg
+from pmmkit.derivatives.steady import SOURCE as STEADY_SOURCE
 from pmmkit.errors import InputError, PmmkitWarning
 from pmmkit.model_building.inputs import DerivativeSet, Estimate, read_derivative_set
 from pmmkit.model_building.normalisation import Restated, restate
@@ -50,6 +51,8 @@ __all__ = ["build_model", "ROUTES", "check_setup", "is_bare"]
 ROUTES = ("auto", "hull", "whole_ship", "mmg_appended")
 _SELF_PROPULSION = ("model_self_propulsion", "ship_self_propulsion")
 _ASYMMETRY = ("Y0", "N0")
+# Terms with a CI containing zero listed one by one (value and CI) up to this many.
+_LISTED_CIS = 8
 _MMG_DROPPED = ("Yrdot", "Nvdot")
 # Test kinds whose runs may be hull runs (no rudder key): at [setup] rudder_angle.
 _HULL_RUN_SOURCES = ("static_drift", "pure_sway", "pure_yaw", "yaw_drift", "circular_motion")
@@ -159,8 +162,9 @@ def build_model(derivatives, base=None, *, route: str = "auto", setup=None,
         raise InputError(f"route must be one of {', '.join(ROUTES)}, got {route!r}")
     chosen, left = dset.select()
     drop, keep_base = _names(drop, "drop"), _names(keep_base, "keep_base")
+    steady = {e.name for e in dset.estimates if e.source == STEADY_SOURCE}
     for n in list(drop) + list(keep_base):
-        if n not in chosen:
+        if n not in chosen and n not in steady:
             raise InputError(f"{n} is not in the derivative table (it has "
                              f"{', '.join(chosen)})", file=dset.results)
     has_rudder_terms = any("d" in parse_name(n).states for n in chosen)
@@ -284,11 +288,11 @@ class _Builder:
         self.notes: list[str] = []
 
     # -- shared -------------------------------------------------------------------------
-    def usable(self) -> dict[str, Estimate]:
-        """The chosen estimates less those dropped on request, kept from the base or
-        insignificant asymmetry constants."""
+    def usable(self, estimates: dict[str, Estimate] | None = None) -> dict[str, Estimate]:
+        """The chosen estimates (or ``estimates``) less those dropped on request, kept from
+        the base or insignificant asymmetry constants."""
         out = {}
-        for n, e in self.chosen.items():
+        for n, e in (self.chosen if estimates is None else estimates).items():
             if n in self.drop:
                 self.dropped[n] = "left out on request (drop)"
             elif n in self.keep_base:
@@ -306,10 +310,13 @@ class _Builder:
         used = {n: self.dset.total_speed.get((n, e.source), e) for n, e in used.items()}
         weak = [e for e in used.values() if e.spans_zero]
         if weak:
+            # a whole-ship polynomial keeps whole orders: then its names only, not each CI
+            listed = ("; ".join(e.describe() for e in weak) if len(weak) <= _LISTED_CIS
+                      else f"{len(weak)} of {len(used)}: " + ", ".join(e.name for e in weak))
             self.warnings.append(
                 "terms used whose 95 % confidence interval contains zero (the data do not "
                 "show them to differ from zero; drop them or add runs that identify them): "
-                + "; ".join(e.describe() for e in weak))
+                + listed)
         unknown = [e.name for e in used.values() if e.spans_zero is None]
         if unknown:
             self.notes.append("no confidence interval known for " + ", ".join(unknown))
@@ -621,6 +628,9 @@ class _Builder:
         ship, ship_how = self._ship()
         op = self._operation(ship, operation)
         used = self.usable()
+        steady = self.by_source.get(STEADY_SOURCE)
+        if steady:
+            used = self._take_steady(used, steady)
         bad = {n: "not an acceleration term of the 3-DOF model" for n in used
                if "dot" in n and n not in MASS_TERMS}
         self.unsupported(bad, "whole-ship Abkowitz")
@@ -631,6 +641,10 @@ class _Builder:
             if k in used:
                 speed[k] = (used[k].value, f"{used[k].source} runs")
         missing = [k for k in list(_BASE_SPEED) + list(_BASE_RUDDER_SPEED) if k not in speed]
+        if steady and any("u" in parse_name(n).states for n in steady):
+            # the regression over runs at several speeds is the complete polynomial of its
+            # order: nothing is added to it from the base
+            missing = []
         if missing and self.base is not None:
             bst = base_speed_terms(self.base)
             for k in missing:
@@ -720,6 +734,25 @@ class _Builder:
         model.notes = ("built by pmmkit (whole_ship route): hull, rudder and propeller effects "
                        "from the captive tests; see 'provenance'")
         return self._result(model, "whole_ship", terms)
+
+    def _take_steady(self, used: dict[str, Estimate], steady: dict[str, Estimate]
+                     ) -> dict[str, Estimate]:
+        """Velocity and rudder terms from the steady-state regression, acceleration terms
+        from the tests that give them (PMM): one consistent polynomial, never a mix."""
+        out = {n: e for n, e in used.items() if "dot" in n}
+        for n, e in used.items():
+            if "dot" not in n and n not in steady:
+                self.dropped[n] = (f"not a term of the steady-state regression, which gives "
+                                   f"the velocity and rudder forces as one polynomial (the "
+                                   f"{e.source} value {e.value:.4g} is not added to it)")
+        out.update(self.usable(steady))
+        runs = {r for e in steady.values() for r in e.runs}
+        self.notes.append(
+            f"velocity and rudder terms: the steady-state regression ({len(steady)} terms over "
+            f"{len(runs)} static and circular-motion runs); acceleration terms: "
+            + (", ".join(f"{n} ({e.source})" for n, e in out.items() if "dot" in n)
+               or "none from the tests"))
+        return out
 
     def _result(self, model, route, terms) -> ModelBuild:
         return ModelBuild(model=model, route=route, setup=dict(self.setup), terms=terms,

@@ -206,10 +206,14 @@ class DerivativeSet:
         chosen: dict[str, Estimate] = {}
         left: list[Estimate] = []
         have = {(e.name, e.source) for e in self.estimates}
+        # the steady-state regression is one polynomial of the whole ship, taken whole by the
+        # whole-ship route (pmmkit.model_building.build), never name by name
+        ests = [e for e in self.estimates
+                if e.source != STEADY_SOURCE or STEADY_SOURCE in preference]
         # terms identified only in the total-speed fits (e.g. Yrrr of a real yaw drive, whose
         # carriage-normalised 3rd harmonic is not that of a cubic) are candidates as well
         extra = [e for k, e in self.total_speed.items() if k not in have]
-        for e in list(self.estimates) + extra:
+        for e in ests + extra:
             old = chosen.get(e.name)
             if old is None:
                 chosen[e.name] = e

@@ -73,6 +73,13 @@ def register(subparsers) -> None:
     p.add_argument("--yaw-rate-max", type=_positive, metavar="R",
                    help="static fits only over the circular-motion runs with |r'| = L/|R| <= R "
                         "(default: all)")
+    p.add_argument("--steady-order", type=int, choices=range(0, 6), metavar="K",
+                   help="also fit every static and circular-motion run (all speeds) jointly: "
+                        "one polynomial of the whole ship of total order K (1-5; 0 = none, "
+                        "default) in du', v', r', delta, the whole-ship model's input "
+                        "(docs/model_building.md)")
+    p.add_argument("--steady-speed-order", type=int, choices=range(0, 4), metavar="J",
+                   help="highest power of du' in it (0-3, default 2)")
     add_plot_flags(p)
     add_output_flags(p)
     p.set_defaults(func=_run)
@@ -102,7 +109,8 @@ def _run(args) -> int:
                  "yaw_mechanism": args.yaw_mechanism, "third_harmonic": args.third_harmonic,
                  "symmetric": True if args.symmetric else None,
                  "drift_max": args.drift_max, "rudder_max": args.rudder_max,
-                 "yaw_rate_max": args.yaw_rate_max}
+                 "yaw_rate_max": args.yaw_rate_max, "steady_order": args.steady_order,
+                 "steady_speed_order": args.steady_speed_order}
     from pmmkit.study import STEP_COSTS
 
     pmm = sum(r.is_periodic for r in campaign.runs)

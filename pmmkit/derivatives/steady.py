@@ -23,9 +23,12 @@ hull is taken as port-starboard symmetric (X even, Y and N odd in v', r', delta)
 every monomial is a candidate (a single-screw ship: Y0, Yvv, Nrd ...).
 
 The fit is :func:`pmmkit.derivatives.regression.fit_runs`: terms are admitted lower order
-first while the column-equilibrated design keeps a condition number of at most 100, each order
-above the first is kept only when the F-test (and the change-in-estimate guard) says the runs
-need it, and the residuals are checked for lack of fit. Standard errors are the larger of the
+first while the column-equilibrated design keeps a condition number of at most 100, and the
+orders are tested in pairs (1 and 2, 3 and 4, 5: a small even order of a nearly symmetric hull
+must not hide the cubic above it): each pair above the first is kept only when the F-test (and
+the change-in-estimate guard) says the runs need it, and the residuals are checked for lack of
+fit. The constant and the linear terms are kept (with a note) when a later term is collinear
+with them. Standard errors are the larger of the
 scatter and the propagated run errors. A design that does not vary two states together
 (no circular motion with rudder, one speed) leaves their cross terms refused, each with the
 runs that would identify it.
@@ -45,7 +48,8 @@ import numpy as np
 
 from pmmkit.conventions import parse_name
 from pmmkit.derivatives.regression import fit_runs
-from pmmkit.derivatives.results import DerivativeTable, RunResult
+from pmmkit.derivatives.results import DerivativeTable, Refusal, RunResult
+from pmmkit.derivatives.static import SPEED_TOLERANCE
 from pmmkit.errors import InputError
 
 __all__ = ["combine_steady", "steady_terms", "SOURCE", "MAX_ORDER", "MAX_SPEED_ORDER"]
@@ -104,12 +108,11 @@ def _run_states(results: list[RunResult], U0: float) -> dict[str, np.ndarray]:
             "d": np.array([r.states["d"] for r in results])}
 
 
-def _hint(states: tuple[str, ...], st: dict) -> str:
-    varied = [s for s in dict.fromkeys(states) if np.ptp(st[s]) > 1e-9]
+def _hint(states: tuple[str, ...], varied: set[str]) -> str:
     fixed = [s for s in dict.fromkeys(states) if s not in varied]
     if fixed:
         return ("the runs do not vary the " + " and the ".join(_WORDS[s] for s in fixed)
-                + (" (all runs at the design speed)" if "u" in fixed else "")
+                + (" (all runs at one speed)" if "u" in fixed else "")
                 + ": runs at other " + ", ".join(_WORDS[s] + "s" for s in fixed)
                 + " would identify it")
     return ("the runs do not vary " + ", ".join(_WORDS[s] for s in dict.fromkeys(states))
@@ -167,6 +170,11 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
     st = _run_states(runs, U0)
     labels = [r.label for r in runs]
     speeds = sorted({round(r.U, 4) for r in runs})
+    U = np.array([r.U for r in runs])
+    # du' also moves with drift at one speed (u = U cos beta): only other speeds vary it
+    varied = {s for s in "vrd" if np.ptp(st[s]) > 1e-9}
+    if U.max() - U.min() > SPEED_TOLERANCE * U0:
+        varied.add("u")
     method = (f"steady-state regression over {len(runs)} static and circular-motion runs "
               f"({', '.join(f'{s:g}' for s in speeds)} m/s): polynomial of order <= {order} in "
               f"du' = (u - U0)/U (power <= {speed_order}), v', r', delta, u = U cos(beta), U0 = "
@@ -175,6 +183,12 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
     ders, refused, checks = [], [], []
     for ch in ("X", "Y", "N"):
         cand = steady_terms(ch, order, speed_order, symmetric)
+        if "u" not in varied:
+            # at one speed du' = cos(beta) - 1 moves with drift alone, the v'^2 of Xvv: the
+            # speed terms are refused up front, not let in to take the drift terms' place
+            refused += [Refusal(name, SOURCE, _hint(states, varied), tuple(labels))
+                        for name, states, _ in cand if "u" in states]
+            cand = [c for c in cand if "u" not in c[1]]
         cols = [(name, np.prod([st[s] for s in states], axis=0) if states
                  else np.ones(len(runs))) for name, states, _ in cand]
         y = [r.coefficients[ch]["mean"] for r in runs]
@@ -182,9 +196,11 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
         dof = [float(r.coefficients[ch].dof[0]) for r in runs]
         fit = fit_runs(y, se, dof, labels, cols, source=SOURCE, method=method, weighted=False,
                        protected=[name for name, _, o in cand if o <= 1],
-                       hints={name: _hint(states, st) for name, states, _ in cand},
+                       hints={name: _hint(states, varied) for name, states, _ in cand},
                        keys=[(lab, "carriage", ch, "mean") for lab in labels],
-                       orders={name: o for name, _, o in cand},
+                       # orders tested in pairs (1-2, 3-4, 5): an insignificant even
+                       # order must not stop the test of the odd one above it
+                       orders={name: (o + 1) // 2 for name, _, o in cand},
                        states=np.column_stack([st[s] for s in _STATES]),
                        order_by=[st["v"], st["r"], st["d"]])
         ders += fit.derivatives

@@ -221,7 +221,7 @@ def build_model(derivatives, base=None, *, route: str = "auto", setup=None,
         result = build.hull()
     else:
         result = build.whole_ship(operation)
-    result.left_out = [f"{e.name} from {e.source}" for e in left]
+    result.left_out = build.replaced + [f"{e.name} from {e.source}" for e in left]
     result.table = str(dset.results or dset.label)
     # what a rebuild with other values needs (pmmkit.model_building.batch)
     result.inputs = dset
@@ -284,6 +284,7 @@ class _Builder:
         for e in dset.estimates:
             self.by_source.setdefault(e.source, {})[e.name] = e
         self.dropped: dict[str, str] = {}
+        self.replaced: list[str] = []  # per-test estimates the steady regression replaces
         self.warnings: list[str] = []
         self.notes: list[str] = []
 
@@ -740,6 +741,8 @@ class _Builder:
         """Velocity and rudder terms from the steady-state regression, acceleration terms
         from the tests that give them (PMM): one consistent polynomial, never a mix."""
         out = {n: e for n, e in used.items() if "dot" in n}
+        self.replaced = [f"{n} from {e.source}" for n, e in used.items()
+                         if "dot" not in n and n in steady]
         for n, e in used.items():
             if "dot" not in n and n not in steady:
                 self.dropped[n] = (f"not a term of the steady-state regression, which gives "

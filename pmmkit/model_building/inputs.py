@@ -22,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from pmmkit.conventions import parse_name
+from pmmkit.derivatives.steady import SOURCE as STEADY_SOURCE
 from pmmkit.errors import InputError
 
 __all__ = ["Estimate", "DerivativeSet", "read_derivative_set", "select_values",

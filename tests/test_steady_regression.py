@@ -1,0 +1,151 @@
+"""The steady-state regression (pmmkit.derivatives.steady): one polynomial of the whole ship
+over every static and circular-motion run, at all speeds."""
+
+import math
+import tomllib
+import warnings
+
+import numpy as np
+import pytest
+
+from pmmkit.derivatives.steady import SOURCE, steady_terms
+from pmmkit.errors import InputError
+from pmmkit.models import load_model
+from pmmkit.models.abkowitz import AbkowitzModel
+from pmmkit.study import analyse_campaign
+from pmmkit.virtual_tests import parse_plan, virtual_campaign, write_campaign
+
+U0 = 1.179
+
+# An asymmetric (single-screw) whole ship with speed couplings: every kind of term the
+# regression has to find, X0 = 0 (the self-propulsion point, so no balancing thrust).
+TRUTH = {
+    "Xu": -0.0021, "Xuu": 0.0009, "Xvv": -0.0032, "Xrr": 0.0006, "Xvr": 0.0021,
+    "Xdd": -0.0011, "Xud": 0.00021, "Xuvv": 0.0015, "Xudd": -0.0007, "Xvrd": 0.0004,
+    "Y0": 1.1e-4, "Y0u": -0.8e-4, "Yv": -0.0205, "Yr": 0.0048, "Yd": 0.0031, "Yud": -0.0042,
+    "Yuv": 0.0019, "Yur": -0.0008, "Yvv": 0.0012, "Yrd": -0.0006, "Yvvv": -0.101,
+    "Yvrr": -0.021, "Yvvr": 0.043, "Yrrr": 0.0025, "Yddd": -0.0013, "Yuud": -0.0011,
+    "N0": -0.6e-4, "Nv": -0.0072, "Nr": -0.0033, "Nd": -0.0015, "Nud": 0.0021,
+    "Nuv": -0.0007, "Nur": 0.0004, "Nrr": 0.0003, "Nvd": 0.0005, "Nvvv": -0.011,
+    "Nvrr": 0.0035, "Nvvr": -0.024, "Nrrr": -0.0016, "Nddd": 0.0007, "Nvrd": -0.0009,
+    "Yvdot": -0.0145, "Nrdot": -0.0007, "Xudot": -0.0009,
+}
+
+GRID = """
+[plan]
+speed = {U0}
+condition = "{name}"
+
+[setup]
+hull = "appended"
+rudder = "fitted"
+propeller = "model_self_propulsion"
+
+[output]
+form = "records"
+motion_channels = true
+static_duration = 4.0
+static_samples = 21
+
+[[tests]]
+kind = "static_rudder"
+U = {speeds}
+drift = [-12.0, -6.0, 0.0, 6.0, 12.0]
+rudder = [-30.0, -15.0, 0.0, 15.0, 30.0]
+
+[[tests]]
+kind = "circular_motion"
+U = {speeds}
+r_prime = [-0.6, -0.3, 0.3, 0.6]
+drift = [-12.0, -6.0, 0.0, 6.0, 12.0]
+rudder = [-30.0, -15.0, 0.0, 15.0, 30.0]
+"""
+
+
+def _campaign(tmp_path, model, speeds, steady=(3, 2), extra=""):
+    text = GRID.format(U0=U0, name="virtual", speeds=list(speeds)) + extra
+    write_campaign(virtual_campaign(model, parse_plan(tomllib.loads(text))), tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return analyse_campaign(tmp_path / "campaign.toml",
+                                overrides={"steady_order": steady[0],
+                                           "steady_speed_order": steady[1]})
+
+
+@pytest.fixture(scope="module")
+def truth_model():
+    base = load_model("kvlcc2-model")
+    return AbkowitzModel("asymmetric whole ship", base.ship, base.operation, TRUTH,
+                         surge_balance=True)
+
+
+def test_candidate_terms():
+    """Counts of the monomials of (du', v', r', delta): all of them, and the port-starboard
+    symmetric ones (X even, Y and N odd in v', r', delta)."""
+    x3 = steady_terms("X", 3, 2, False)
+    # all monomials of 4 variables to order 3 (35) less u^3 (power of du' limited to 2)
+    assert len(x3) == 34
+    names = [n for n, _, _ in x3]
+    assert names[:5] == ["X0", "Xu", "Xv", "Xr", "Xd"] and "Xuu" in names
+    assert "Xuuu" not in names
+    sym_x = [n for n, _, _ in steady_terms("X", 3, 2, True)]
+    sym_y = [n for n, _, _ in steady_terms("Y", 3, 2, True)]
+    assert "Xv" not in sym_x and "Xvv" in sym_x and "Xuvv" in sym_x and "Xu" in sym_x
+    assert "Y0" not in sym_y and "Y0u" not in sym_y and "Yv" in sym_y and "Yuv" in sym_y
+    assert "Yvv" not in sym_y
+    # constants and pure speed terms of Y, N are named Y0, Y0u (the asymmetry constants)
+    assert [n for n, _, _ in steady_terms("N", 2, 2, False)][:2] == ["N0", "N0u"]
+
+
+def test_round_trip_of_an_asymmetric_whole_ship_with_speed_couplings(tmp_path, truth_model):
+    """Virtual static and circular-motion runs of a known Abkowitz polynomial at three speeds
+    (each run in its own prime system, du' = (u - U0)/U with u = U cos beta): the regression
+    gives every term back, and zero for every candidate the truth does not have."""
+    a = _campaign(tmp_path, truth_model, [U0, 0.8 * U0, 0.6 * U0])
+    tab = a.results.by_kind[SOURCE]
+    got = {d.name: d.value for d in tab.derivatives}
+    assert not tab.refused
+    assert len(got) == 3 * 34
+    for name, want in TRUTH.items():
+        if "dot" in name:
+            continue
+        assert got[name] == pytest.approx(want, rel=1e-7, abs=1e-10), name
+    others = {k: v for k, v in got.items() if k not in TRUTH and k != "X0"}
+    assert max(abs(v) for v in others.values()) < 1e-9
+    assert abs(got["X0"]) < 1e-10
+    checks = {c["channel"]: c for c in tab.fit_checks}
+    assert all(c["exact_fit"] and c["condition_number"] < 100 for c in checks.values())
+    assert len(next(iter(tab.derivatives)).runs) == 3 * 5 * 5 * 5
+
+
+def test_one_speed_refuses_the_speed_terms_and_names_what_identifies_them(tmp_path,
+                                                                          truth_model):
+    """At one carriage speed du' = cos(beta) - 1 moves only with drift, collinear with v'^2:
+    the speed terms are refused (not guessed), saying that runs at other speeds identify them;
+    the other terms keep their values."""
+    a = _campaign(tmp_path, truth_model, [U0], steady=(3, 1))
+    tab = a.results.by_kind[SOURCE]
+    refused = {r.name: r.reason for r in tab.refused}
+    assert "Xu" in refused and "runs at other speeds would identify it" in refused["Xu"]
+    got = {d.name: d.value for d in tab.derivatives}
+    assert "Xu" not in got and "Yud" not in got
+    assert got["Yv"] == pytest.approx(TRUTH["Yv"], rel=1e-3)
+    assert got["Yd"] == pytest.approx(TRUTH["Yd"], rel=1e-3)
+
+
+def test_steady_order_is_checked_where_it_is_read(tmp_path):
+    from pmmkit.campaign import parse_campaign
+
+    data = {"ship": {"L": 2.0, "B": 0.3, "T": 0.1, "mass": 40.0},
+            "condition": {"name": "x", "U": 1.0}, "analysis": {"steady_order": 7},
+            "runs": []}
+    with pytest.raises(InputError,
+                       match=r"key 'analysis.steady_order': expected an integer 0 \.\. 5, got 7"):
+        parse_campaign(data, tmp_path / "c.toml")
+
+
+def test_cli_steady_order_out_of_range_exits_2(tmp_path, capsys):
+    from pmmkit.cli import main
+
+    assert main(["analyze", str(tmp_path / "c.toml"), "--steady-order", "9"]) == 2
+    assert "--steady-order" in capsys.readouterr().err

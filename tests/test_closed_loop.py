@@ -96,10 +96,10 @@ APPENDED_2DEG = APPENDED.replace("rudder_angle = 0.0", "rudder_angle = 2.0")
 _ANALYSED: dict = {}
 
 
-def analysed(tmp_path_factory, model, setup, drive, noise="", form="records"):
+def analysed(tmp_path_factory, model, setup, drive, noise="", form="records", overrides=None):
     """The plan's virtual campaign analysed (once per module for the same arguments: the
     tests only read it)."""
-    key = (model.name, setup, drive, noise, form)
+    key = (model.name, setup, drive, noise, form, tuple(sorted((overrides or {}).items())))
     if key in _ANALYSED:
         return _ANALYSED[key]
     text = PLAN.format(setup=setup, drive=drive, form=form) + (RUDDER_TESTS if setup != BARE
@@ -110,7 +110,7 @@ def analysed(tmp_path_factory, model, setup, drive, noise="", form="records"):
     write_campaign(virtual_campaign(model, plan), out)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        _ANALYSED[key] = analyse_campaign(out / "campaign.toml")
+        _ANALYSED[key] = analyse_campaign(out / "campaign.toml", overrides=overrides)
     return _ANALYSED[key]
 
 
@@ -279,18 +279,73 @@ def test_whole_ship_model_delta_is_the_absolute_rudder_angle(tmp_path_factory, t
         assert_close(indices(b2.model), indices(b0.model), rel=5e-3, deg=0.25)
 
 
-@pytest.mark.xfail(strict=True, reason="a cubic Abkowitz polynomial of the whole ship does "
-                   "not reproduce the MMG model's turn with its speed loss to u/U0 ~ 0.35: on "
-                   "this matrix (no circular motion) advance -22..-26 %, 20/20 overshoots "
-                   "+3.3/+4.0 deg; with circular-motion tests with rudder (Yrrd, Yrdd ...) "
-                   "still tactical diameter -10..-12 % (measured); the issue asks for 3 % / 1 "
-                   "deg. The MMG route is exact on the same data")
-def test_appended_hull_whole_ship_route(tmp_path_factory, truth):
+# The whole-ship campaign: the SIMMAN-like matrix above plus a steady grid at four speeds with
+# the propeller at the design point's revolutions (u/U0 down to 0.35, the speed of a 35 deg
+# turn), drift x rudder (static) and drift x rudder x yaw rate (circular motion), and a small
+# inner grid at the design speed for the zig-zags.
+STEADY_GRID = """
+[[tests]]
+kind = "static_rudder"
+label = "sg"
+U = [1.179, 0.88425, 0.5895, 0.41265]
+drift = [-20.0, -10.0, 0.0, 10.0, 20.0]
+rudder = [-35.0, -17.5, 0.0, 17.5, 35.0]
+
+[[tests]]
+kind = "circular_motion"
+label = "cg"
+U = [1.179, 0.88425, 0.5895, 0.41265]
+r_prime = [-0.9, -0.45, 0.45, 0.9]
+drift = [-20.0, -10.0, 0.0, 10.0, 20.0]
+rudder = [-35.0, -17.5, 0.0, 17.5, 35.0]
+
+[[tests]]
+kind = "circular_motion"
+label = "ci"
+r_prime = [-0.2, 0.2]
+drift = [-5.0, 0.0, 5.0]
+rudder = [-10.0, 0.0, 10.0]
+"""
+
+
+def test_appended_hull_whole_ship_route_from_the_steady_regression(tmp_path_factory, truth):
+    """The whole-ship route on the MMG KVLCC2 (hull, rudder and a propeller at the model
+    self-propulsion point in every test), without any base: one Abkowitz polynomial of order 4
+    (du' to 2, every parity: the single screw's flow is asymmetric) fitted to all 541 steady
+    runs, the acceleration terms from pure sway and pure yaw, Xudot a rule of thumb.
+
+    Measured: turns within 0.6 %, overshoots within 0.3 deg except the 10/10 second one,
+    -0.9 deg. That one is the polynomial's limit, not the fit's: the MMG rudder's flow
+    straightening gamma_R jumps at beta_R = 0 (0.395 / 0.640), which no polynomial in v', r'
+    follows near zero (a least-squares quartic of the truth's own forces over the same box
+    misses it by as much; with gamma_R and C2 made symmetric the same loop closes to 0.3 %)."""
+    model, want = truth
+    a = analysed(tmp_path_factory, model, APPENDED, "ideal", noise=STEADY_GRID,
+                 overrides={"steady_order": 4, "steady_speed_order": 2})
+    dset = derivative_set_of(a)
+    build = build_model(dset, None, route="whole_ship", warn=False)
+    assert build.route == "whole_ship"
+    assert any("steady-state regression (195 terms over 541" in n for n in build.notes)
+    assert all(build.terms[k].origin == "captive" and build.terms[k].source == "pure_sway"
+               for k in ("Yvdot", "Nvdot"))
+    assert build.terms["X0"].origin == "equilibrium"
+    # one polynomial: no per-test estimate of a velocity or rudder term is mixed in
+    assert {t.source for k, t in build.terms.items()
+            if t.origin == "captive" and "dot" not in k} == {"steady_regression"}
+    assert "Yv from static_drift" in build.left_out
+    assert_close(indices(build.model), want, rel=0.03, deg=1.0)
+
+
+def test_whole_ship_from_the_per_test_fits_misses_the_turn(tmp_path_factory, truth):
+    """Why the steady regression: the per-test fits of the SIMMAN-like matrix at one speed (with
+    the base's speed slopes at v = r = 0) give no speed x drift x yaw x rudder couplings and
+    no asymmetric terms: the turn's advance is off by more than the 3 % the loop allows."""
     model, want = truth
     a = analysed(tmp_path_factory, model, APPENDED, "ideal")
     with pytest.warns(Warning, match="no rudder x yaw-rate terms"):
         build = build_model(derivative_set_of(a), model, route="whole_ship", check=False)
-    assert_close(indices(build.model), want, rel=0.03, deg=1.0)
+    got = indices(build.model)
+    assert got["advance starboard"] / want["advance starboard"] - 1 > 0.05
 
 
 ABKOWITZ_PLAN = """

@@ -176,7 +176,8 @@ def build_model(derivatives, base=None, *, route: str = "auto", setup=None,
         elif mmg_base and dset.campaign is not None and Path(dset.campaign).is_file():
             # an MMG base whose rudder and propeller are taken out run by run reproduces a
             # model's turns and zig-zags from its virtual tests exactly; a whole-ship
-            # polynomial on the same tests misses its turns by 4-26 % (tests/test_closed_loop.py)
+            # polynomial needs a steady grid at several speeds to come close
+            # (tests/test_closed_loop.py, docs/model_building.md)
             route = "mmg_appended"
             if has_rudder_terms:
                 auto_note = ("route mmg_appended chosen (an MMG base and the campaign are "

@@ -352,6 +352,7 @@ ABKOWITZ_PLAN = """
 [plan]
 speed = {U}
 condition = "deep calm water, virtual"
+yaw_mechanism = "{drive}"
 
 [setup]
 hull = "appended"
@@ -409,6 +410,21 @@ drift = [-12.0, -8.0, -4.0, 4.0, 8.0, 12.0]
 """
 
 
+def _abkowitz_build(tmp_path_factory, model, drive, noise=""):
+    L, U = model.ship.L, model.operation.U0
+    w = 2.0 * U / L  # w' = 2
+    text = ABKOWITZ_PLAN.format(U=U, T=20 * L / U, U1=0.55 * U, U2=0.75 * U, U3=1.15 * U,
+                                R1=-L / 0.6, R2=-L / 0.3, R3=L / 0.3, R4=L / 0.6, w=w,
+                                y1=0.025 * L, y2=0.05 * L, y3=0.075 * L, y4=0.1 * L,
+                                drive=drive) + noise
+    out = tmp_path_factory.mktemp(f"virtual_{model.name}")
+    write_campaign(virtual_campaign(model, parse_plan(tomllib.loads(text))), out)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        a = analyse_campaign(out / "campaign.toml")
+        return build_model(derivative_set_of(a), model, warn=False)
+
+
 @pytest.mark.parametrize("ship, rudder", [("mariner", 20.0), ("s175", 10.0)])
 def test_abkowitz_ship_whole_ship_route(tmp_path_factory, ship, rudder):
     """An Abkowitz model tested virtually with rudder and propeller (a SIMMAN-like matrix plus
@@ -418,15 +434,7 @@ def test_abkowitz_ship_whole_ship_route(tmp_path_factory, ship, rudder):
     model = load_model(ship)
     L, U = model.ship.L, model.operation.U0
     w = 2.0 * U / L  # w' = 2
-    text = ABKOWITZ_PLAN.format(U=U, T=20 * L / U, U1=0.55 * U, U2=0.75 * U, U3=1.15 * U,
-                                R1=-L / 0.6, R2=-L / 0.3, R3=L / 0.3, R4=L / 0.6, w=w,
-                                y1=0.025 * L, y2=0.05 * L, y3=0.075 * L, y4=0.1 * L)
-    out = tmp_path_factory.mktemp(f"virtual_{ship}")
-    write_campaign(virtual_campaign(model, parse_plan(tomllib.loads(text))), out)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        a = analyse_campaign(out / "campaign.toml")
-        build = build_model(derivative_set_of(a), model, warn=False)
+    build = _abkowitz_build(tmp_path_factory, model, "ideal")
     assert build.route == "whole_ship"
 
     def abk_indices(m):
@@ -465,3 +473,27 @@ def test_noisy_tests_on_a_real_yaw_drive_bracket_the_model(tmp_path_factory, tru
         lo, hi = table.loc[key, "q2.5"], table.loc[key, "q97.5"]
         assert lo < ref < hi, f"{key}: {ref:.4f} outside [{lo:.4f}, {hi:.4f}]"
         assert hi - lo < 0.1 * ref  # and the interval says something
+
+
+@pytest.mark.parametrize("ship, rudder", [("mariner", 20.0), ("s175", 10.0)])
+def test_noisy_abkowitz_tests_on_a_real_yaw_drive_bracket_the_model(tmp_path_factory, ship,
+                                                                     rudder):
+    """The same for the Abkowitz ships through the whole-ship route: noise on every channel,
+    a real yaw drive, and the model's own turn inside the 95 % Monte Carlo interval."""
+    from pmmkit.uncertainty import monte_carlo
+
+    model = load_model(ship)
+    noise = "\n[noise]\nX = 2e-5\nY = 5e-5\nN = 2e-5\nseed = 11\n"
+    build = _abkowitz_build(tmp_path_factory, model, "tangent", noise)
+    assert build.route == "whole_ship"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, own = turning_circle(model, rudder, "starboard")
+        mc = monte_carlo(build, "turning", samples=200, seed=5, rudder_deg=rudder, band=False)
+    table = mc.summary_frame().set_index("index")
+    L = model.ship.L
+    for key, ref in (("tactical_diameter_L", own["tactical_diameter_m"][0] / L),
+                     ("advance_L", own["advance_m"][0] / L)):
+        lo, hi = table.loc[key, "q2.5"], table.loc[key, "q97.5"]
+        assert lo < ref < hi, f"{key}: {ref:.4f} outside [{lo:.4f}, {hi:.4f}]"
+        assert hi - lo < 0.15 * ref

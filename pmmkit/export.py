@@ -68,7 +68,8 @@ def to_markdown(frame: pd.DataFrame, title: str | None = None) -> str:
 
 _KIND_TITLES = {"static_drift": "Static drift", "static_rudder": "Static rudder",
                 "circular_motion": "Circular motion", "pure_sway": "Pure sway",
-                "pure_yaw": "Pure yaw", "yaw_drift": "Yaw with drift"}
+                "pure_yaw": "Pure yaw", "yaw_drift": "Yaw with drift",
+                "steady_regression": "Steady-state regression"}
 
 
 def runs_markdown(runs) -> str:

@@ -118,7 +118,8 @@ document.addEventListener('keydown', function (e) {
 
 _KIND_NAMES = {"static_drift": "static drift", "static_rudder": "static rudder",
                "circular_motion": "circular motion", "pure_sway": "pure sway",
-               "pure_yaw": "pure yaw", "yaw_drift": "yaw with drift"}
+               "pure_yaw": "pure yaw", "yaw_drift": "yaw with drift",
+               "steady_regression": "steady-state regression"}
 _PMM = ("pure_sway", "pure_yaw", "yaw_drift")
 
 # manoeuvre indices: key -> label with unit (the order of the tables)

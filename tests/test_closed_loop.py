@@ -497,3 +497,26 @@ def test_noisy_abkowitz_tests_on_a_real_yaw_drive_bracket_the_model(tmp_path_fac
         lo, hi = table.loc[key, "q2.5"], table.loc[key, "q97.5"]
         assert lo < ref < hi, f"{key}: {ref:.4f} outside [{lo:.4f}, {hi:.4f}]"
         assert hi - lo < 0.15 * ref
+
+
+def test_noisy_steady_grid_brackets_the_model_through_the_whole_ship_route(tmp_path_factory,
+                                                                          truth):
+    """The whole-ship route of the steady regression with noise on every channel: the MMG
+    model's own 35 deg turn lies inside the 95 % Monte Carlo interval (measured: TD 3.111 in
+    [3.096, 3.127], advance 3.080 in [3.064, 3.096])."""
+    from pmmkit.uncertainty import monte_carlo
+
+    model, want = truth
+    noise = "\n[noise]\nX = 2e-5\nY = 5e-5\nN = 2e-5\nseed = 11\n"
+    a = analysed(tmp_path_factory, model, APPENDED, "ideal", noise=STEADY_GRID + noise,
+                 overrides={"steady_order": 4, "steady_speed_order": 2})
+    build = build_model(derivative_set_of(a), None, route="whole_ship", warn=False)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mc = monte_carlo(build, "turning", samples=200, seed=5, rudder_deg=35.0, band=False)
+    table = mc.summary_frame().set_index("index")
+    for key, ref in (("tactical_diameter_L", want["tactical diameter starboard"]),
+                     ("advance_L", want["advance starboard"])):
+        lo, hi = table.loc[key, "q2.5"], table.loc[key, "q97.5"]
+        assert lo < ref < hi, f"{key}: {ref:.4f} outside [{lo:.4f}, {hi:.4f}]"
+        assert hi - lo < 0.05 * ref

@@ -149,3 +149,17 @@ def test_cli_steady_order_out_of_range_exits_2(tmp_path, capsys):
 
     assert main(["analyze", str(tmp_path / "c.toml"), "--steady-order", "9"]) == 2
     assert "--steady-order" in capsys.readouterr().err
+
+
+def test_a_kink_the_polynomial_cannot_follow_is_warned(tmp_path):
+    """The MMG KVLCC2's flow straightening and wake change at beta_R = 0, beta_P = 0 (gamma_R
+    0.395 / 0.640, C2 1.1 / 1.6): with noise on the runs, the residual checks see the cubic
+    miss them and say so (the warning names the fit, the range and the evidence)."""
+    model = load_model("kvlcc2-model")
+    noise = "\n[noise]\nX = 2e-5\nY = 5e-5\nN = 2e-5\nseed = 3\n"
+    text = GRID.format(U0=U0, name="virtual", speeds=[U0, 0.7 * U0]) + noise
+    write_campaign(virtual_campaign(model, parse_plan(tomllib.loads(text))), tmp_path)
+    with pytest.warns(Warning, match="steady_regression X': systematic residuals"):
+        a = analyse_campaign(tmp_path / "campaign.toml", overrides={"steady_order": 3})
+    checks = {c["channel"]: c for c in a.results.by_kind[SOURCE].fit_checks}
+    assert checks["X"]["warned"] and checks["X"]["systematic"]

@@ -43,14 +43,15 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 
 import numpy as np
 
 from pmmkit.conventions import parse_name
 from pmmkit.derivatives.regression import fit_runs
 from pmmkit.derivatives.results import DerivativeTable, Refusal, RunResult
-from pmmkit.derivatives.static import SPEED_TOLERANCE
-from pmmkit.errors import InputError
+from pmmkit.derivatives.static import SPEED_TOLERANCE, SYSTEMATIC_SIZE
+from pmmkit.errors import InputError, PmmkitWarning
 
 __all__ = ["combine_steady", "steady_terms", "SOURCE", "MAX_ORDER", "MAX_SPEED_ORDER"]
 
@@ -205,9 +206,20 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
                        order_by=[st["v"], st["r"], st["d"]])
         ders += fit.derivatives
         refused += fit.refused
+        why = fit.systematic()
+        # warned as the per-test fits are: the evidence and a size that matters
+        material = bool(why) and fit.relative_residual >= SYSTEMATIC_SIZE
         checks.append({"source": SOURCE, "channel": ch, "design_speed": U0,
                        "range": _range_text(runs, st), **fit.to_dict(),
-                       "systematic": fit.systematic()})
+                       "systematic": why, "warned": material})
+        if material:
+            warnings.warn(f"{SOURCE} {ch}': systematic residuals about the polynomial of order "
+                          f"<= {order} over {_range_text(runs, st)} ({len(runs)} runs; {why}; "
+                          f"largest residual {fit.relative_residual:.2g} of the largest force): "
+                          "it does not describe the forces everywhere in this range (a force "
+                          "that is not smooth in the states, e.g. a flow-straightening factor "
+                          "that changes at zero inflow angle, or a range too wide for the "
+                          "order)", PmmkitWarning, stacklevel=3)
     return DerivativeTable(ders, refused, runs, fit_checks=checks)
 
 

@@ -22,10 +22,10 @@ U0 = 1.179
 TRUTH = {
     "Xu": -0.0021, "Xuu": 0.0009, "Xvv": -0.0032, "Xrr": 0.0006, "Xvr": 0.0021,
     "Xdd": -0.0011, "Xud": 0.00021, "Xuvv": 0.0015, "Xudd": -0.0007, "Xvrd": 0.0004,
-    "Y0": 1.1e-4, "Y0u": -0.8e-4, "Yv": -0.0205, "Yr": 0.0048, "Yd": 0.0031, "Yud": -0.0042,
+    "Y0": 1.1e-4, "Y0u": -0.8e-4, "Yv": -0.0205, "Yr": 0.0048, "Yd": -0.0031, "Yud": 0.0042,
     "Yuv": 0.0019, "Yur": -0.0008, "Yvv": 0.0012, "Yrd": -0.0006, "Yvvv": -0.101,
     "Yvrr": -0.021, "Yvvr": 0.043, "Yrrr": 0.0025, "Yddd": -0.0013, "Yuud": -0.0011,
-    "N0": -0.6e-4, "Nv": -0.0072, "Nr": -0.0033, "Nd": -0.0015, "Nud": 0.0021,
+    "N0": -0.6e-4, "Nv": -0.0072, "Nr": -0.0033, "Nd": 0.0015, "Nud": -0.0021,
     "Nuv": -0.0007, "Nur": 0.0004, "Nrr": 0.0003, "Nvd": 0.0005, "Nvvv": -0.011,
     "Nvrr": 0.0035, "Nvvr": -0.024, "Nrrr": -0.0016, "Nddd": 0.0007, "Nvrd": -0.0009,
     "Yvdot": -0.0145, "Nrdot": -0.0007, "Xudot": -0.0009,
@@ -163,3 +163,40 @@ def test_a_kink_the_polynomial_cannot_follow_is_warned(tmp_path):
         a = analyse_campaign(tmp_path / "campaign.toml", overrides={"steady_order": 3})
     checks = {c["channel"]: c for c in a.results.by_kind[SOURCE].fit_checks}
     assert checks["X"]["warned"] and checks["X"]["systematic"]
+
+
+def test_cli_analyze_and_model_with_the_steady_regression(tmp_path, truth_model):
+    """`pmmkit analyze --steady-order 3` writes the regression (source steady_regression) to
+    derivatives.csv, and `pmmkit model --route whole_ship` builds the whole-ship model from it:
+    the model file holds the truth's speed couplings."""
+    import json
+
+    import pandas as pd
+
+    from pmmkit.cli import main
+
+    camp = tmp_path / "camp"
+    text = GRID.format(U0=U0, name="virtual", speeds=[U0, 0.8 * U0, 0.6 * U0]) + """
+[[tests]]
+kind = "pure_sway"
+amplitude = [0.1, 0.2, 0.3]
+omega = 0.4
+
+[[tests]]
+kind = "pure_yaw"
+amplitude = [4.0, 8.0, 12.0]
+omega = 0.4
+"""
+    write_campaign(virtual_campaign(truth_model, parse_plan(tomllib.loads(text))), camp)
+    out = tmp_path / "out"
+    assert main(["analyze", str(camp / "campaign.toml"), "--out", str(out), "--no-plots", "-q",
+                 "--steady-order", "3"]) == 0
+    table = pd.read_csv(out / "derivatives.csv", comment="#")
+    steady = table[table["source"] == SOURCE].set_index("name")["value"]
+    assert steady["Yud"] == pytest.approx(TRUTH["Yud"], rel=1e-6)
+    assert main(["model", str(out), "--route", "whole_ship", "--out", str(tmp_path / "m.json"),
+                 "-q"]) == 0
+    ders = json.loads((tmp_path / "m.json").read_text())["abkowitz"]["derivatives"]
+    for name in ("Yud", "Xuvv", "Nvrd", "Y0u"):
+        assert ders[name] == pytest.approx(TRUTH[name], rel=1e-6), name
+    assert ders["Yvdot"] == pytest.approx(TRUTH["Yvdot"], rel=1e-3)

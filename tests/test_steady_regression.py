@@ -118,17 +118,20 @@ def test_round_trip_of_an_asymmetric_whole_ship_with_speed_couplings(tmp_path, t
     assert len(next(iter(tab.derivatives)).runs) == 3 * 5 * 5 * 5
 
 
-def test_one_speed_refuses_the_speed_terms_and_names_what_identifies_them(tmp_path,
-                                                                          truth_model):
+def test_one_speed_leaves_the_speed_terms_out_and_says_what_identifies_them(tmp_path,
+                                                                            truth_model):
     """At one carriage speed du' = cos(beta) - 1 moves only with drift, collinear with v'^2:
-    the speed terms are refused (not guessed), saying that runs at other speeds identify them;
-    the other terms keep their values."""
-    a = _campaign(tmp_path, truth_model, [U0], steady=(3, 1))
+    no speed term is estimated (none guessed), one warning says that runs at other speeds
+    identify them, and the other terms keep their values."""
+    text = GRID.format(U0=U0, name="virtual", speeds=[U0])
+    write_campaign(virtual_campaign(truth_model, parse_plan(tomllib.loads(text))), tmp_path)
+    with pytest.warns(Warning, match="no speed terms .* runs at other carriage speeds"):
+        a = analyse_campaign(tmp_path / "campaign.toml",
+                             overrides={"steady_order": 3, "steady_speed_order": 1})
     tab = a.results.by_kind[SOURCE]
-    refused = {r.name: r.reason for r in tab.refused}
-    assert "Xu" in refused and "runs at other speeds would identify it" in refused["Xu"]
     got = {d.name: d.value for d in tab.derivatives}
-    assert "Xu" not in got and "Yud" not in got
+    assert not any("u" in n for n in got)
+    assert "one speed" in tab.info["speed_terms"]
     assert got["Yv"] == pytest.approx(TRUTH["Yv"], rel=1e-3)
     assert got["Yd"] == pytest.approx(TRUTH["Yd"], rel=1e-3)
 

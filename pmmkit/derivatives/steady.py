@@ -49,7 +49,7 @@ import numpy as np
 
 from pmmkit.conventions import parse_name
 from pmmkit.derivatives.regression import fit_runs
-from pmmkit.derivatives.results import DerivativeTable, Refusal, RunResult
+from pmmkit.derivatives.results import DerivativeTable, RunResult
 from pmmkit.derivatives.static import SPEED_TOLERANCE, SYSTEMATIC_SIZE
 from pmmkit.errors import InputError, PmmkitWarning
 
@@ -152,8 +152,7 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
     Raises
     ------
     InputError
-        Orders out of range, no design speed, or fewer runs than the constant and the
-        linear terms need.
+        Orders out of range, or no design speed.
     """
     if not (1 <= order <= MAX_ORDER):
         raise InputError(f"steady_order must be 1 .. {MAX_ORDER} (0: no steady regression), "
@@ -186,9 +185,8 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
         cand = steady_terms(ch, order, speed_order, symmetric)
         if "u" not in varied:
             # at one speed du' = cos(beta) - 1 moves with drift alone, the v'^2 of Xvv: the
-            # speed terms are refused up front, not let in to take the drift terms' place
-            refused += [Refusal(name, SOURCE, _hint(states, varied), tuple(labels))
-                        for name, states, _ in cand if "u" in states]
+            # speed terms are left out up front (said once, below), not let in to take the
+            # drift terms' place
             cand = [c for c in cand if "u" not in c[1]]
         cols = [(name, np.prod([st[s] for s in states], axis=0) if states
                  else np.ones(len(runs))) for name, states, _ in cand]
@@ -220,7 +218,16 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
                           "that is not smooth in the states, e.g. a flow-straightening factor "
                           "that changes at zero inflow angle, or a range too wide for the "
                           "order)", PmmkitWarning, stacklevel=3)
-    return DerivativeTable(ders, refused, runs, fit_checks=checks)
+    info = {}
+    if "u" not in varied:
+        info["speed_terms"] = (f"none: all {len(runs)} runs at one speed ({U0:.4g} m/s), where "
+                               "du' = cos(beta) - 1 moves with drift alone; runs at other "
+                               "carriage speeds (propeller at the design revolutions) would "
+                               "identify them")
+        if speed_order:
+            warnings.warn(f"{SOURCE}: no speed terms (du'): {info['speed_terms']}",
+                          PmmkitWarning, stacklevel=3)
+    return DerivativeTable(ders, refused, runs, fit_checks=checks, info=info)
 
 
 def _range_text(runs, st) -> str:

@@ -90,7 +90,7 @@ __all__ = ["Plan", "RunSpec", "VirtualRun", "VirtualCampaign", "PARTS", "PLAN_KE
 PARTS = ("hull", "propeller", "rudder")
 
 # plan tables and their keys
-PLAN_KEYS = ("plan", "setup", "output", "noise", "tests")
+PLAN_KEYS = ("plan", "setup", "output", "noise", "analysis", "tests")
 _PLAN_TABLE_KEYS = ("speed", "condition", "yaw_mechanism")
 _OUTPUT_KEYS = ("form", "forces", "frame", "motion_channels", "periods", "samples_per_period",
                 "static_duration", "static_samples", "harmonics", "digits")
@@ -216,6 +216,9 @@ class Plan:
         Prime standard deviation of the white noise added to X, Y, N.
     seed : int
         Seed of the noise.
+    analysis : dict
+        ``[analysis]`` options written to the campaign for ``pmmkit analyze`` (the campaign's
+        keys, checked as there), e.g. ``steady_order``.
     runs : tuple of RunSpec
     """
 
@@ -237,6 +240,7 @@ class Plan:
     digits: int = 12
     noise: Mapping = field(default_factory=lambda: {"X": 0.0, "Y": 0.0, "N": 0.0})
     seed: int = 0
+    analysis: Mapping = field(default_factory=dict)
 
 
 def load_plan(path: str | Path) -> Plan:
@@ -383,6 +387,13 @@ def parse_plan(data: Mapping, path: str | Path | None = None) -> Plan:
           for ch in ("X", "Y", "N")}
     seed = _int(noise.get("seed", 0), "noise.seed", path, 0)
 
+    from pmmkit.campaign import _parse_analysis
+
+    analysis = _parse_analysis(data["analysis"], path) if "analysis" in data else {}
+    if "yaw_mechanism" in analysis:
+        raise InputError("the yaw drive of the virtual tests is [plan] yaw_mechanism (the "
+                         "campaign's [analysis] gets it from there)", file=path,
+                         key="analysis.yaw_mechanism")
     tests = data.get("tests")
     if not isinstance(tests, list) or not tests:
         raise InputError("missing [[tests]]: a plan needs at least one test", file=path,
@@ -398,7 +409,7 @@ def parse_plan(data: Mapping, path: str | Path | None = None) -> Plan:
                              key=f"{r.key}.label")
         labels[r.label] = r.key
     return Plan(path=path, speed=speed, runs=tuple(runs), condition=condition,
-                yaw_mechanism=yaw, setup=setup, noise=sd, seed=seed, **o)
+                yaw_mechanism=yaw, setup=setup, noise=sd, seed=seed, analysis=analysis, **o)
 
 
 def _values(test, key, where, path):
@@ -974,8 +985,11 @@ def _campaign_text(vc: VirtualCampaign, tables: list[tuple[str, str]]) -> str:
     lines += ["", "[condition]", f"name = {_toml(vc.condition)}", f"U = {_toml(plan.speed)}"]
     lines += ["", "[setup]"] + [f"{k} = {_toml(v)}" for k, v in vc.setup.as_dict().items()
                                 if v is not None]
+    analysis = dict(plan.analysis)
     if plan.yaw_mechanism != "ideal":
-        lines += ["", "[analysis]", f"yaw_mechanism = {_toml(plan.yaw_mechanism)}"]
+        analysis["yaw_mechanism"] = plan.yaw_mechanism
+    if analysis:
+        lines += ["", "[analysis]"] + [f"{k} = {_toml(v)}" for k, v in analysis.items()]
     for typ, fname in tables:
         lines += ["", "[[tables]]", f"type = {_toml(typ)}", f"file = {_toml(fname)}",
                   'values = "dimensional"']

@@ -416,3 +416,21 @@ def test_bundled_kvlcc2_plan_through_the_cli(tmp_path, capsys):
     assert abs(d[("Nvdot", "pure_sway")]) < 1e-9 and abs(d[("Yrdot", "pure_yaw")]) < 1e-8
     # the model self-propulsion point: no net X straight ahead at the design speed
     assert abs(d[("X0", "static_rudder")]) < 1e-5
+
+
+def test_plan_analysis_options_go_to_the_campaign(tmp_path):
+    """A plan's [analysis] table (the campaign's keys, checked as there) is written to the
+    campaign, so the virtual campaign is analysed as planned (e.g. the steady regression)."""
+    text = {"plan": {"speed": 1.179}, "setup": {"hull": "bare"},
+            "analysis": {"steady_order": 2, "third_harmonic": "off"},
+            "output": {"static_samples": 21, "static_duration": 4.0},
+            "tests": [{"kind": "static_drift", "drift": [-8.0, -4.0, 0.0, 4.0, 8.0]}]}
+    plan = parse_plan(text)
+    assert plan.analysis == {"steady_order": 2, "third_harmonic": "off"}
+    write_campaign(virtual_campaign(load_model("kvlcc2-model"), plan), tmp_path)
+    assert load_campaign(tmp_path / "campaign.toml").analysis == plan.analysis
+    with pytest.raises(InputError, match="expected an integer 0 .. 5, got 8") as exc:
+        parse_plan({**text, "analysis": {"steady_order": 8}})
+    assert "analysis.steady_order" in str(exc.value)
+    with pytest.raises(InputError, match=r"\[plan\] yaw_mechanism"):
+        parse_plan({**text, "analysis": {"yaw_mechanism": "tangent"}})

@@ -11,7 +11,7 @@ harmonic coefficient is exactly the trapezoid Fourier integral (see :mod:`pmmkit
 
 Residuals of CFD and towing-tank records are correlated in time (turbulence, vortex shedding,
 carriage vibration, unresolved wave content), so the textbook OLS standard error is far too small.
-Two honest estimates are computed and the **larger** one is used:
+Two honest estimates are computed:
 
 * per-cycle scatter: the same model is fitted to every cycle (PMM period, or block of a static
   run) on its own; SE = std(cycle estimates) / sqrt(n_cycles), t-distribution with n_cycles - 1
@@ -20,6 +20,23 @@ Two honest estimates are computed and the **larger** one is used:
   lag window from Andrews' (1991) AR(1) plug-in rule. Degrees of freedom ``1.5 n / L - p`` (the
   equivalent degrees of freedom of a Bartlett-window spectral estimate, 3 n / (2 L), less the
   parameters).
+
+Which one is used (:attr:`CoefficientEstimate.se_source`) depends on what the residuals show:
+
+* correlated residuals (the default, and every real tank or CFD record): the **larger** one.
+  With correlation that is long against the lag window the HAC estimate is biased low (by
+  about 2 rho / ((1 - rho^2) (L + 1)) of the variance for AR(1) residuals, Andrews 1991), and
+  only the per-cycle scatter sees it;
+* white residuals (the lag-1 autocorrelation of the weighted residuals is not significantly
+  positive, one-sided test at :data:`WHITE_ALPHA` = 5 %: rho <= z(0.95) / sqrt(n)): HAC, the
+  estimate with far more degrees of freedom, unless the per-cycle one is significantly larger
+  (one-sided F-test at :data:`WHITE_ALPHA`, F(n_cycles - 1, dof_HAC): a change between cycles,
+  such as a transient or a drift, that the HAC estimate does not see). Taking the larger of the
+  two here would inflate the standard error by the noise of a 2-5 degree-of-freedom estimate
+  (with 3 cycles its RMS by about 17 %: benchmarks/results_coverage.md), for nothing: with
+  white residuals the HAC estimate is the better one. The lag-1 autocorrelation of n samples is
+  known to about 1/sqrt(n), far better than the per-cycle scatter of a few cycles knows its SE,
+  so this test tells the two cases apart reliably.
 
 For speed on long records (1e5 samples) with long lag windows the scores are summed over blocks
 of ``L // 8`` consecutive samples before the Bartlett sum; for ``L <= 16`` the computation is
@@ -48,11 +65,37 @@ from pmmkit.errors import InputError
 __all__ = ["CoefficientEstimate", "LinearFit", "trapezoid_weights", "cycle_slices",
            "fit_linear", "fit_rows", "hac_maxlags", "hac_covariance", "hac_meat",
            "hac_meat_rows", "bartlett_sum", "scale_covariance",
-           "COND_LIMIT"]
+           "COND_LIMIT", "WHITE_ALPHA", "residuals_white"]
 
 # Largest condition number (of the column-equilibrated weighted design) accepted: beyond it the
 # columns are numerically collinear and the coefficients are not identified by the data.
 COND_LIMIT = 1e9
+
+# Level of the tests that decide between the HAC and the per-cycle standard errors (module
+# docstring): residuals are white unless their lag-1 autocorrelation is significantly positive,
+# and with white residuals the per-cycle SE replaces HAC only when significantly larger.
+WHITE_ALPHA = 0.05
+
+
+def residuals_white(lag1: float, den: float, n: int) -> bool:
+    """Whether residuals are white by the one-sided test of their lag-1 autocorrelation.
+
+    Parameters
+    ----------
+    lag1, den : float
+        sum e_i e_(i-1) and sum e_i^2 of the (weighted) residuals (units of e squared).
+    n : int
+        Number of residuals.
+
+    Returns
+    -------
+    bool
+        True when rho = lag1 / den <= z(1 - WHITE_ALPHA) / sqrt(n) (rho of white noise has
+        standard deviation 1 / sqrt(n); a fit's own residuals have rho slightly below zero).
+    """
+    if not (n >= 2 and den > 0):
+        return False
+    return bool(lag1 / den <= stats.norm.ppf(1.0 - WHITE_ALPHA) / math.sqrt(n))
 
 
 class CoefficientEstimate:
@@ -72,16 +115,20 @@ class CoefficientEstimate:
         Estimates from each cycle fitted on its own (None when unavailable).
     notes : sequence of str
         Remarks worth showing to the user.
+    white : bool
+        The residuals of the fit are white (:func:`residuals_white`); False (the default) when
+        unknown.
 
     Notes
     -----
-    ``std_error`` is, coefficient by coefficient, the larger of the HAC and the per-cycle
-    standard errors; ``dof`` is the degrees of freedom of the one chosen and ``conf_int`` uses
-    the t-distribution with those degrees of freedom.
+    ``std_error`` is, coefficient by coefficient, the HAC or the per-cycle standard error
+    (:attr:`se_source`: the larger one, or with white residuals HAC unless the per-cycle one is
+    significantly larger; module docstring); ``dof`` is the degrees of freedom of the one chosen
+    and ``conf_int`` uses the t-distribution with those degrees of freedom.
     """
 
     def __init__(self, names: Sequence[str], params, cov_hac, dof_hac: float,
-                 cycle_params=None, notes: Sequence[str] = ()):
+                 cycle_params=None, notes: Sequence[str] = (), white: bool = False):
         self.names = tuple(names)
         self.params = np.asarray(params, dtype=float).reshape(-1)
         self.cov_hac = np.asarray(cov_hac, dtype=float).reshape(self.params.size, self.params.size)
@@ -91,6 +138,7 @@ class CoefficientEstimate:
         if self.cycle_params is not None and self.cycle_params.shape[0] < 2:
             self.cycle_params = None
         self.notes = tuple(notes)
+        self.white = bool(white)
 
     # -- standard errors ---------------------------------------------------------------
     @property
@@ -118,16 +166,25 @@ class CoefficientEstimate:
 
     @property
     def se_source(self) -> np.ndarray:
-        """``"cycle"`` or ``"hac"``: which standard error is used for each coefficient."""
+        """``"cycle"`` or ``"hac"``: which standard error is used for each coefficient.
+
+        Correlated (or unknown) residuals: the larger one. White residuals (``white``): HAC
+        unless se_cycle^2 / se_hac^2 exceeds the (1 - WHITE_ALPHA) quantile of
+        F(n_cycles - 1, dof_hac).
+        """
         cyc = self.se_cycle
-        use_cycle = np.isfinite(cyc) & (cyc > self.se_hac)
+        hac = self.se_hac
+        if self.white and self.n_cycles >= 2:
+            crit = float(stats.f.ppf(1.0 - WHITE_ALPHA, self.dof_cycle, max(self.dof_hac, 1.0)))
+            use_cycle = np.isfinite(cyc) & ~(cyc ** 2 <= crit * hac ** 2)
+        else:  # (a HAC SE that is not finite gives way to a finite per-cycle one)
+            use_cycle = np.isfinite(cyc) & ~(cyc <= hac)
         return np.where(use_cycle, "cycle", "hac")
 
     @property
     def std_error(self) -> np.ndarray:
-        """The conservative standard error: the larger of HAC and per-cycle."""
-        cyc = self.se_cycle
-        return np.where(np.isfinite(cyc), np.fmax(cyc, self.se_hac), self.se_hac)
+        """The standard error used: HAC or per-cycle as :attr:`se_source` says."""
+        return np.where(self.se_source == "cycle", self.se_cycle, self.se_hac)
 
     bse = std_error  # statsmodels spelling
 
@@ -250,21 +307,24 @@ class CoefficientEstimate:
         c = np.zeros(M.shape[0]) if offset is None else np.asarray(offset, dtype=float)
         cyc = None if self.cycle_params is None else self.cycle_params @ M.T + c
         return CoefficientEstimate(names, M @ self.params + c, M @ self.cov_hac @ M.T,
-                                   self.dof_hac, cyc, tuple(self.notes) + tuple(notes))
+                                   self.dof_hac, cyc, tuple(self.notes) + tuple(notes),
+                                   white=self.white)
 
     def select(self, names: Sequence[str]) -> "CoefficientEstimate":
         """The sub-estimate of some coefficients."""
         idx = [self._index(n) for n in names]
         cyc = None if self.cycle_params is None else self.cycle_params[:, idx]
         return CoefficientEstimate([self.names[i] for i in idx], self.params[idx],
-                                   self.cov_hac[np.ix_(idx, idx)], self.dof_hac, cyc, self.notes)
+                                   self.cov_hac[np.ix_(idx, idx)], self.dof_hac, cyc, self.notes,
+                                   white=self.white)
 
     def to_dict(self) -> dict:
         """Plain-Python view for JSON output."""
         out = {"names": list(self.names), "value": self.params.tolist(),
                "std_error": self.std_error.tolist(), "se_hac": self.se_hac.tolist(),
                "se_cycle": [None if not math.isfinite(x) else x for x in self.se_cycle],
-               "se_source": self.se_source.tolist(), "dof": self.dof.tolist()}
+               "se_source": self.se_source.tolist(), "dof": self.dof.tolist(),
+               "residuals_white": self.white}
         if self.cycle_params is not None:
             out["cycle_values"] = self.cycle_params.tolist()
         if self.notes:
@@ -278,13 +338,15 @@ class LinearFit(CoefficientEstimate):
     Adds to :class:`CoefficientEstimate` the fit diagnostics: ``channel``, ``n_obs``,
     ``window`` (t_a, t_b) in s, ``cycle_edges`` (s), ``resid_rms`` and ``signal_rms`` (units of
     the channel, trapezoid-weighted), ``rel_resid_rms`` = resid_rms / signal_rms, ``maxlags``
-    (HAC lag window, samples) and ``condition_number`` of the equilibrated design.
+    (HAC lag window, samples), ``condition_number`` of the equilibrated design and ``white``
+    (the residuals passed the whiteness test of :func:`residuals_white`).
     """
 
     def __init__(self, *, channel: str, names, params, cov_hac, dof_hac, cycle_params,
                  n_obs: int, window: tuple[float, float], cycle_edges, resid_rms: float,
-                 signal_rms: float, maxlags: int, condition_number: float, notes=()):
-        super().__init__(names, params, cov_hac, dof_hac, cycle_params, notes)
+                 signal_rms: float, maxlags: int, condition_number: float, notes=(),
+                 white: bool = False):
+        super().__init__(names, params, cov_hac, dof_hac, cycle_params, notes, white)
         self.channel = channel
         self.n_obs = int(n_obs)
         self.window = (float(window[0]), float(window[1]))
@@ -666,7 +728,7 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
             cycle_params=None if cycle_B is None else cycle_B[:, :, j], n_obs=n, window=window,
             cycle_edges=edges, resid_rms=math.sqrt(den / wsum),
             signal_rms=math.sqrt(float(G[p + j, p + j]) / wsum), maxlags=L,
-            condition_number=cond, notes=ch_notes))
+            condition_number=cond, notes=ch_notes, white=residuals_white(lag1, den, n)))
     return fits
 
 

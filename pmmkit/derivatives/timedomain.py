@@ -13,7 +13,10 @@ its own wave sinusoids (and, when the drift angles are all on one side and the o
 cannot be fitted, its own constant). The normal equations are accumulated run by run and cycle
 by cycle (never stacking the records). Standard errors: HAC (Newey-West per run, summed over the
 independent runs) and a delete-one-cycle-group jackknife (cycle k of every run removed
-together; the pseudo-values play the role of the per-cycle estimates), the larger used.
+together; the pseudo-values play the role of the per-cycle estimates), chosen as for a single
+record (:mod:`pmmkit.cyclefit`): the larger one, or, when the residuals are white (the lag-1
+autocorrelation pooled over the runs, sum e_i e_(i-1) / sum e_i^2 over all of them, not
+significantly positive), HAC unless the jackknife one is significantly larger.
 """
 
 from __future__ import annotations
@@ -24,7 +27,7 @@ import numpy as np
 
 from pmmkit._rows import dot, matmul_cols, slice_grams_t
 from pmmkit.cyclefit import (COND_LIMIT, CoefficientEstimate, cycle_slices, hac_maxlags,
-                             hac_meat_rows, trapezoid_weights)
+                             hac_meat_rows, residuals_white, trapezoid_weights)
 from pmmkit.derivatives.regression import CROSS_RUN_COND_LIMIT, fit_links
 from pmmkit.derivatives.results import Derivative, Refusal
 from pmmkit.derivatives.runs import PreparedRun
@@ -222,7 +225,8 @@ def joint_fit(preps: list[PreparedRun], channel: str, *, source: str, method: st
     # HAC: per-run Newey-West of the scores, summed over the (independent) runs
     S = np.zeros((P, P))
     dof_hac = 0.0
-    resid_ss = sig_ss = wsum = 0.0
+    resid_ss = sig_ss = wsum = lag1_ss = 0.0
+    n_resid = 0
     for r, o in zip(runs, offs):
         idx = np.r_[np.asarray(sel, dtype=int), r.p + np.arange(r.q)]
         gidx = np.r_[np.arange(p), o + np.arange(r.q)]
@@ -234,6 +238,8 @@ def joint_fit(preps: list[PreparedRun], channel: str, *, source: str, method: st
         S[np.ix_(gidx, gidx)] += hac_meat_rows(XT, r.w * e, L)
         dof_hac += math.floor(1.5 * e.size / L)
         resid_ss += dot(es, es)
+        lag1_ss += dot(es[1:], es[:-1])
+        n_resid += es.size
         sig_ss += float(r.rr.Gk[:, r.y_row, r.y_row].sum())
         wsum += float(r.w.sum())
     cov = inv @ S @ inv
@@ -254,7 +260,8 @@ def joint_fit(preps: list[PreparedRun], channel: str, *, source: str, method: st
             pseudo.append(ng * theta[:p] - (ng - 1) * th_k[:p])
         pseudo = None if pseudo is None else np.array(pseudo)
     est = CoefficientEstimate([names[j] for j in sel], theta[:p], cov[:p, :p],
-                              max(1.0, dof_hac - P), pseudo, notes=extra_notes)
+                              max(1.0, dof_hac - P), pseudo, notes=extra_notes,
+                              white=residuals_white(lag1_ss, resid_ss, n_resid))
     rel = math.sqrt(resid_ss / max(sig_ss, 1e-300))
     # the joint fit's covariance (HAC correlation, scaled to the reported SEs); it is no
     # combination of run-level coefficients, so it has no influence on them

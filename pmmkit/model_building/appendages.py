@@ -139,7 +139,7 @@ class AppendageForces:
                     shift[j] = 2.0 * float(np.mean(f * basis))
             cyc = None if est.cycle_params is None else est.cycle_params - shift
             coefs[ch] = CoefficientEstimate(est.names, est.params - shift, est.cov_hac,
-                                            est.dof_hac, cyc, est.notes)
+                                            est.dof_hac, cyc, est.notes, est.white)
         return replace(row, coefficients=coefs)
 
     def subtract_table(self, table, ship, yaw_mechanism: str = "ideal"):

@@ -17,7 +17,8 @@ trapezoid Fourier integrals ``a_k = 2/(nT) int F cos(k w (t - t0)) dt`` used by 
 study, because the trapezoid rule is exact for the products of low harmonics on such a grid,
 which makes the weighted normal equations diagonal.
 
-Standard errors: per-cycle scatter and HAC, the larger used (:mod:`pmmkit.cyclefit`).
+Standard errors: per-cycle scatter and HAC, the larger used, or HAC when the residuals are white
+and the per-cycle one is not significantly larger (:mod:`pmmkit.cyclefit`).
 """
 
 from __future__ import annotations

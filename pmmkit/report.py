@@ -730,7 +730,8 @@ class _Report:
                  "k&omega;(t &minus; t<sub>0</sub>), k = 1..3, of the hydrodynamic force (N) or "
                  "moment (N m) in body axes about midship, over the whole periods analysed; "
                  "below each value its standard error (the larger of the per-cycle and HAC "
-                 "estimates).</p>")
+                 "estimates; HAC when the residuals are white and the per-cycle one is not "
+                 "significantly larger).</p>")
         found = False
         for i, d in enumerate(self.res.docs):
             runs = [r for r in d.get("run_fits", []) if r.get("harmonics")]
@@ -1318,7 +1319,10 @@ def _methods(d: Mapping) -> str:
     if opts:
         items.append("options: " + _esc(", ".join(f"{k} = {v}" for k, v in opts.items())))
     items.append("standard errors: the larger of the per-cycle (or per-block) scatter and the "
-                 "HAC (Newey-West) estimate; 95 % intervals from the t distribution")
+                 "HAC (Newey-West) estimate, or HAC when the residuals are white and the "
+                 "per-cycle one is not significantly larger (5 % tests); across runs the larger "
+                 "of the propagated one and the scatter of the runs; 95 % intervals from the t "
+                 "distribution")
     return "<p><b>Method.</b></p>" + _ul(items)
 
 

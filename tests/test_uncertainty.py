@@ -240,9 +240,10 @@ def test_monte_carlo_of_a_build(campaign):
 
 
 def test_monte_carlo_tactical_diameter_interval_is_calibrated(bench, tmp_path):
-    """Reduced coverage study (the full 100-seed one: benchmarks/coverage_monte_carlo.py,
+    """Reduced coverage study (the full 400-seed one: benchmarks/coverage_monte_carlo.py,
     benchmarks/results_coverage.md): the error of the estimated tactical diameter in units of
-    the Monte Carlo standard deviation has a spread near 1 over fresh noise."""
+    the Monte Carlo standard deviation has a spread near 1 over fresh noise (RMS about 0.94 over
+    the 400 seeds; about 0.87 with the larger-of-two SE rule before the whiteness test)."""
     base, _ = bench.models()
     truths = bench.models()
     td_true = bench.truth_td(base)

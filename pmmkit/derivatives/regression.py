@@ -13,6 +13,12 @@ Two standard errors are computed, the larger one is used:
 * from the runs' own standard errors propagated through the fit (sandwich G diag(se^2) G^T),
   with Welch-Satterthwaite degrees of freedom.
 
+The larger is used even when the runs look consistent (unlike HAC against per-cycle within a
+record, :mod:`pmmkit.cyclefit`): only the scatter sees an error of each run beyond its own noise
+(repeatability of set-up, speed, water), which no diagnostic of a single record shows, and with
+the few runs of a captive test a test of the scatter against the propagated SE has little power
+(tests/test_se_choice.py).
+
 A run without a standard error (nan: a summary table that gives none) makes the fit unweighted
 and leaves only the scatter of the runs about the fit; with no residual degree of freedom
 either, the standard error is unknown (nan) and says so.

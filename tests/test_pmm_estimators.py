@@ -182,7 +182,8 @@ def test_real_yaw_drive_records_auto_and_tangent(tmp_path):
         assert _rel(auto[f"{F}r"].value, truth) < 0.01
         assert _rel(on[f"{F}r"].value, truth) > 0.05
         d = tang[f"{F}r"]
-        assert d.ci_low <= truth <= d.ci_high
+        # one noisy draw: within 3 SE (a 95 % interval misses one draw in 20 by design)
+        assert abs(d.value - truth) <= 3 * d.std_error, (F, (d.value - truth) / d.std_error)
         cub = tang[f"{F}rrr"]
         assert cub.ci_low <= 0.0 <= cub.ci_high  # no cubic in the truth, and it says so
         assert SPANS_ZERO in cub.notes

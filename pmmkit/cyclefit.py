@@ -33,8 +33,9 @@ Which one is used (:attr:`CoefficientEstimate.se_source`) depends on what the re
   (one-sided F-test at :data:`WHITE_ALPHA`, F(n_cycles - 1, dof_HAC): a change between cycles,
   such as a transient or a drift, that the HAC estimate does not see). Taking the larger of the
   two here would inflate the standard error by the noise of a 2-5 degree-of-freedom estimate
-  (with 3 cycles its RMS by about 17 %: benchmarks/results_coverage.md), for nothing: with
-  white residuals the HAC estimate is the better one. The lag-1 autocorrelation of n samples is
+  (with 3 cycles and a precise HAC estimate, E max(1, chi2_2 / 2) = 1 + 1/e: the RMS SE by
+  17 %; the Monte Carlo intervals were too wide by it, benchmarks/results_coverage.md), for
+  nothing: with white residuals the HAC estimate is the better one. The lag-1 autocorrelation of n samples is
   known to about 1/sqrt(n), far better than the per-cycle scatter of a few cycles knows its SE,
   so this test tells the two cases apart reliably.
 

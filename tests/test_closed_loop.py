@@ -455,48 +455,49 @@ def test_abkowitz_ship_whole_ship_route(tmp_path_factory, ship, rudder):
         assert_close(abk_indices(build.model), abk_indices(model), rel=0.03, deg=1.0)
 
 
+NOISE = "\n[noise]\nX = 2e-5\nY = 5e-5\nN = 2e-5\nseed = 11\n"
+
+
+def assert_turn_bracketed(build, rudder, tactical_diameter, advance, width):
+    """The 95 % Monte Carlo interval of a build's turn (200 draws) holds the reference
+    tactical diameter and advance (L), and is narrower than ``width`` of them."""
+    from pmmkit.uncertainty import monte_carlo
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        mc = monte_carlo(build, "turning", samples=200, seed=5, rudder_deg=rudder, band=False)
+    table = mc.summary_frame().set_index("index")
+    for key, ref in (("tactical_diameter_L", tactical_diameter), ("advance_L", advance)):
+        lo, hi = table.loc[key, "q2.5"], table.loc[key, "q97.5"]
+        assert lo < ref < hi, f"{key}: {ref:.4f} outside [{lo:.4f}, {hi:.4f}]"
+        assert hi - lo < width * ref  # and the interval says something
+
+
 def test_noisy_tests_on_a_real_yaw_drive_bracket_the_model(tmp_path_factory, truth):
     """With noise on every channel and a real yaw drive, the model's own 35 deg turn lies inside
     the 95 % Monte Carlo interval of the model built from the tests (pmmkit.uncertainty)."""
-    from pmmkit.uncertainty import monte_carlo
-
     model, want = truth
-    noise = "\n[noise]\nX = 2e-5\nY = 5e-5\nN = 2e-5\nseed = 11\n"
-    a = analysed(tmp_path_factory, model, APPENDED, "tangent", noise=noise)
+    a = analysed(tmp_path_factory, model, APPENDED, "tangent", noise=NOISE)
     build = build_model(derivative_set_of(a), model, route="mmg_appended", warn=False)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        mc = monte_carlo(build, "turning", samples=200, seed=5, rudder_deg=35.0, band=False)
-    table = mc.summary_frame().set_index("index")
-    for key, ref in (("tactical_diameter_L", want["tactical diameter starboard"]),
-                     ("advance_L", want["advance starboard"])):
-        lo, hi = table.loc[key, "q2.5"], table.loc[key, "q97.5"]
-        assert lo < ref < hi, f"{key}: {ref:.4f} outside [{lo:.4f}, {hi:.4f}]"
-        assert hi - lo < 0.1 * ref  # and the interval says something
+    assert_turn_bracketed(build, 35.0, want["tactical diameter starboard"],
+                          want["advance starboard"], 0.1)
 
 
 @pytest.mark.parametrize("ship, rudder", [("mariner", 20.0), ("s175", 10.0)])
 def test_noisy_abkowitz_tests_on_a_real_yaw_drive_bracket_the_model(tmp_path_factory, ship,
                                                                      rudder):
     """The same for the Abkowitz ships through the whole-ship route: noise on every channel,
-    a real yaw drive, and the model's own turn inside the 95 % Monte Carlo interval."""
-    from pmmkit.uncertainty import monte_carlo
-
+    a real yaw drive, and the model's own turn inside the 95 % Monte Carlo interval (measured:
+    Mariner 20 deg TD 7.208 L in [7.128, 7.259], S175 10 deg TD 8.477 L in [8.412, 8.512])."""
     model = load_model(ship)
-    noise = "\n[noise]\nX = 2e-5\nY = 5e-5\nN = 2e-5\nseed = 11\n"
-    build = _abkowitz_build(tmp_path_factory, model, "tangent", noise)
+    build = _abkowitz_build(tmp_path_factory, model, "tangent", NOISE)
     assert build.route == "whole_ship"
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         _, own = turning_circle(model, rudder, "starboard")
-        mc = monte_carlo(build, "turning", samples=200, seed=5, rudder_deg=rudder, band=False)
-    table = mc.summary_frame().set_index("index")
     L = model.ship.L
-    for key, ref in (("tactical_diameter_L", own["tactical_diameter_m"][0] / L),
-                     ("advance_L", own["advance_m"][0] / L)):
-        lo, hi = table.loc[key, "q2.5"], table.loc[key, "q97.5"]
-        assert lo < ref < hi, f"{key}: {ref:.4f} outside [{lo:.4f}, {hi:.4f}]"
-        assert hi - lo < 0.15 * ref
+    assert_turn_bracketed(build, rudder, own["tactical_diameter_m"][0] / L,
+                          own["advance_m"][0] / L, 0.15)
 
 
 def test_noisy_steady_grid_brackets_the_model_through_the_whole_ship_route(tmp_path_factory,
@@ -504,19 +505,9 @@ def test_noisy_steady_grid_brackets_the_model_through_the_whole_ship_route(tmp_p
     """The whole-ship route of the steady regression with noise on every channel: the MMG
     model's own 35 deg turn lies inside the 95 % Monte Carlo interval (measured: TD 3.111 in
     [3.096, 3.127], advance 3.080 in [3.064, 3.096])."""
-    from pmmkit.uncertainty import monte_carlo
-
     model, want = truth
-    noise = "\n[noise]\nX = 2e-5\nY = 5e-5\nN = 2e-5\nseed = 11\n"
-    a = analysed(tmp_path_factory, model, APPENDED, "ideal", noise=STEADY_GRID + noise,
+    a = analysed(tmp_path_factory, model, APPENDED, "ideal", noise=STEADY_GRID + NOISE,
                  overrides={"steady_order": 4, "steady_speed_order": 2})
     build = build_model(derivative_set_of(a), None, route="whole_ship", warn=False)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        mc = monte_carlo(build, "turning", samples=200, seed=5, rudder_deg=35.0, band=False)
-    table = mc.summary_frame().set_index("index")
-    for key, ref in (("tactical_diameter_L", want["tactical diameter starboard"]),
-                     ("advance_L", want["advance starboard"])):
-        lo, hi = table.loc[key, "q2.5"], table.loc[key, "q97.5"]
-        assert lo < ref < hi, f"{key}: {ref:.4f} outside [{lo:.4f}, {hi:.4f}]"
-        assert hi - lo < 0.05 * ref
+    assert_turn_bracketed(build, 35.0, want["tactical diameter starboard"],
+                          want["advance starboard"], 0.05)

@@ -8,6 +8,7 @@ import warnings
 import numpy as np
 import pytest
 
+from pmmkit.conventions import parse_name
 from pmmkit.derivatives.steady import SOURCE, steady_terms
 from pmmkit.errors import InputError
 from pmmkit.models import load_model
@@ -203,3 +204,37 @@ omega = 0.4
     for name in ("Yud", "Xuvv", "Nvrd", "Y0u"):
         assert ders[name] == pytest.approx(TRUTH[name], rel=1e-6), name
     assert ders["Yvdot"] == pytest.approx(TRUTH["Yvdot"], rel=1e-3)
+
+
+def test_symmetric_hull_fits_the_symmetric_monomials_only(tmp_path):
+    """``symmetric = true``: X even and Y, N odd in (v', r', delta). A symmetric truth comes
+    back exactly from the grid, with no even Y, N term and no odd X term estimated at all."""
+    base = load_model("kvlcc2-model")
+    sym = {k: v for k, v in TRUTH.items()
+           if "dot" in k or (sum(c in "vrd" for c in parse_name(k).states) % 2
+                             == (0 if k[0] == "X" else 1))}
+    model = AbkowitzModel("symmetric whole ship", base.ship, base.operation, sym)
+    text = GRID.format(U0=U0, name="virtual", speeds=[U0, 0.8 * U0, 0.6 * U0])
+    write_campaign(virtual_campaign(model, parse_plan(tomllib.loads(text))), tmp_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        a = analyse_campaign(tmp_path / "campaign.toml",
+                             overrides={"steady_order": 3, "symmetric": True})
+    got = {d.name: d.value for d in a.results.by_kind[SOURCE].derivatives}
+    assert len(got) == 15 + 19 + 19
+    assert not ({"Y0", "Yvv", "Nrd", "Xv", "Xud"} & set(got))
+    for name, want in sym.items():
+        if "dot" not in name:
+            assert got[name] == pytest.approx(want, rel=1e-7, abs=1e-10), name
+
+
+def test_two_speeds_identify_du_to_the_first_power(tmp_path, truth_model):
+    """k carriage speeds identify powers of du' up to k - 1: asked for du'^2 from two speeds,
+    the regression fits du' alone and says so (du' also moves with drift, u = U cos beta, so
+    a du'^2 column would be let in on the drift's share and take other terms' place)."""
+    text = GRID.format(U0=U0, name="virtual", speeds=[U0, 0.7 * U0])
+    write_campaign(virtual_campaign(truth_model, parse_plan(tomllib.loads(text))), tmp_path)
+    with pytest.warns(Warning, match=r"du' to power 1 \(asked 2\): the runs are at 2 speeds"):
+        a = analyse_campaign(tmp_path / "campaign.toml", overrides={"steady_order": 2})
+    got = {d.name for d in a.results.by_kind[SOURCE].derivatives}
+    assert "Xu" in got and "Yud" in got and "Xuu" not in got and "Y0uu" not in got

@@ -171,10 +171,14 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
     labels = [r.label for r in runs]
     speeds = sorted({round(r.U, 4) for r in runs})
     U = np.array([r.U for r in runs])
-    # du' also moves with drift at one speed (u = U cos beta): only other speeds vary it
+    # du' also moves with drift at one speed (u = U cos beta): only other speeds vary it, and
+    # k speeds identify powers of du' up to k - 1 (the drift's share would stand in for more)
     varied = {s for s in "vrd" if np.ptp(st[s]) > 1e-9}
-    if U.max() - U.min() > SPEED_TOLERANCE * U0:
+    n_speeds = _speed_groups(U, U0)
+    if n_speeds > 1:
         varied.add("u")
+    asked = speed_order
+    speed_order = min(speed_order, n_speeds - 1)
     method = (f"steady-state regression over {len(runs)} static and circular-motion runs "
               f"({', '.join(f'{s:g}' for s in speeds)} m/s): polynomial of order <= {order} in "
               f"du' = (u - U0)/U (power <= {speed_order}), v', r', delta, u = U cos(beta), U0 = "
@@ -219,15 +223,26 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
                           "that changes at zero inflow angle, or a range too wide for the "
                           "order)", PmmkitWarning, stacklevel=3)
     info = {}
+    if 0 < speed_order < asked:
+        info["speed_terms"] = (f"du' to power {speed_order} (asked {asked}): the runs are at "
+                               f"{n_speeds} speeds, which identify powers up to "
+                               f"{n_speeds - 1}")
+        warnings.warn(f"{SOURCE}: {info['speed_terms']}", PmmkitWarning, stacklevel=3)
     if "u" not in varied:
         info["speed_terms"] = (f"none: all {len(runs)} runs at one speed ({U0:.4g} m/s), where "
                                "du' = cos(beta) - 1 moves with drift alone; runs at other "
                                "carriage speeds (propeller at the design revolutions) would "
                                "identify them")
-        if speed_order:
+        if asked:
             warnings.warn(f"{SOURCE}: no speed terms (du'): {info['speed_terms']}",
                           PmmkitWarning, stacklevel=3)
     return DerivativeTable(ders, refused, runs, fit_checks=checks, info=info)
+
+
+def _speed_groups(U: np.ndarray, U0: float) -> int:
+    """How many distinct carriage speeds (within the static fits' 1 % tolerance)."""
+    edges = np.diff(np.sort(U)) > SPEED_TOLERANCE * U0
+    return int(edges.sum()) + 1 if U.size else 0
 
 
 def _range_text(runs, st) -> str:

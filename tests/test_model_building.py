@@ -304,3 +304,14 @@ def test_run_labels_of_an_analysis_reach_the_provenance_as_labels():
     assert build.terms["Yv"].runs == tuple(d.runs for d in a.results.derivatives
                                            if d.name == "Yv" and d.source == "static_drift")[0]
     assert "drift_m100" in build.terms["Yv"].runs
+
+
+def test_summary_groups_the_estimates_not_used_by_test():
+    from pmmkit.model_building.result import ModelBuild
+    from pmmkit.models import load_model
+
+    build = ModelBuild(model=load_model("kvlcc2-model"), route="hull", setup={}, terms={},
+                       dropped={}, warnings=[], notes=[])
+    build.left_out = ["Yv from pure_sway", "Nv from pure_sway", "Yr from yaw_drift"]
+    line = next(x for x in build.summary().splitlines() if "not used" in x)
+    assert line.endswith("not used: pure_sway: Yv, Nv; yaw_drift: Yr")

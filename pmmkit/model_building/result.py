@@ -154,7 +154,13 @@ class ModelBuild:
             lines.append(f"  dropped ({len(self.dropped)}):")
             lines += [f"    {k}: {v}" for k, v in self.dropped.items()]
         if self.left_out:
-            lines.append("  other tests' estimates not used: " + ", ".join(self.left_out))
+            # "Yv from pure_sway" ... grouped by test: one line per source
+            by: dict[str, list[str]] = {}
+            for item in self.left_out:
+                name, _, source = item.partition(" from ")
+                by.setdefault(source, []).append(name)
+            lines.append("  other tests' estimates not used: " + "; ".join(
+                f"{source or 'table'}: {', '.join(names)}" for source, names in by.items()))
         for w in self.warnings:
             lines.append(f"  warning: {w}")
         for n in self.notes:

@@ -186,12 +186,8 @@ def combine_steady(results: list[RunResult], *, design_speed: float, design_spee
               + ("; symmetric hull" if symmetric else ""))
     ders, refused, checks = [], [], []
     for ch in ("X", "Y", "N"):
+        # speed_order is 0 at one speed: no du' column (said once, below)
         cand = steady_terms(ch, order, speed_order, symmetric)
-        if "u" not in varied:
-            # at one speed du' = cos(beta) - 1 moves with drift alone, the v'^2 of Xvv: the
-            # speed terms are left out up front (said once, below), not let in to take the
-            # drift terms' place
-            cand = [c for c in cand if "u" not in c[1]]
         cols = [(name, np.prod([st[s] for s in states], axis=0) if states
                  else np.ones(len(runs))) for name, states, _ in cand]
         y = [r.coefficients[ch]["mean"] for r in runs]

@@ -189,7 +189,13 @@ return {
 
 
 def probe(driver: WebDriver, url: str) -> dict:
-    driver.get(url)  # returns after the load event ("normal" page-load strategy)
+    driver.get(url)  # returns after the load event ("normal" page-load strategy) ...
+    deadline = time.monotonic() + 60.0
+    # ... but chromedriver can return while a large data-URI page is still 'loading' on a
+    # busy machine: wait for the load to complete before reading the page
+    while (driver.script("return document.readyState;") != "complete"
+           and time.monotonic() < deadline):
+        time.sleep(0.1)
     return driver.script(PROBE.replace("arguments_ids", json.dumps(list(SECTIONS))))
 
 

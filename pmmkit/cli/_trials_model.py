@@ -89,17 +89,38 @@ def add_model_flags(p) -> None:
                    help="seed of the Monte Carlo draws (default: fresh; stated in the output)")
     g.add_argument("--no-checks", action="store_true",
                    help="skip the checks of the model before it runs (as 'pmmkit simulate')")
+    w = p.add_argument_group(
+        "the model in the trials' seas",
+        "with --wave-loads SOURCE a trial in waves (waves = ... in the trials file) is run in "
+        "its own sea: Froude-scaled to the model, turned into the model's axes by the trial's "
+        "approach heading, the mean wave loads of SOURCE evaluated at every step at the "
+        "encounter angle and speed of the moment, as 'pmmkit simulate --waves' runs them "
+        "(docs/trials.md); without it such a trial runs in calm water and is flagged")
+    from pmmkit.cli.simulate import add_wave_load_flags
+    add_wave_load_flags(w, default_hull=False)
 
 
 def check_flags(args) -> None:
-    """The model options go with --model; --seed with --samples."""
+    """The model options go with --model; --seed with --samples; --wave-method and
+    --propulsion with --wave-loads (whose defaults, hull and rps, are then set)."""
     if args.model is None:
         given = [f for f, v in (("--base", args.base), ("--samples", args.samples),
-                                ("--seed", args.seed)) if v is not None]
+                                ("--seed", args.seed), ("--wave-loads", args.wave_loads),
+                                ("--wave-method", args.wave_method),
+                                ("--propulsion", args.propulsion)) if v is not None]
         if given:
             raise InputError(f"{', '.join(given)} go with --model MODEL (the model against the "
                              "trials)")
         return
+    if args.wave_loads is None:
+        given = [f for f, v in (("--wave-method", args.wave_method),
+                                ("--propulsion", args.propulsion)) if v is not None]
+        if given:
+            raise InputError(f"{' and '.join(given)} go with --wave-loads SOURCE (the model in "
+                             "the trials' seas)")
+    else:
+        args.wave_method = args.wave_method or "hull"
+        args.propulsion = args.propulsion or "rps"
     if args.samples is None and args.seed is not None:
         raise InputError("--seed goes with --samples N (the Monte Carlo)")
     if args.samples is not None:
@@ -120,6 +141,7 @@ class Comparison:
     monte_carlo: dict | None
     notes: list = field(default_factory=list)
     checks: dict | None = None
+    waves: dict | None = None
 
 
 def _load(args):
@@ -164,7 +186,11 @@ def compare(args, tf, results) -> Comparison:
         for f in found.warnings:
             warnings.warn(f"model check: {f.message}", PmmkitWarning, stacklevel=1)
     sc = scaling(model, tf.ship, file=tf.path)
-    conds, refusals = conditions(results, model, sc)
+    coefficients_w = waves = None
+    if args.wave_loads is not None:
+        coefficients_w, waves = _wave_loads(args, model, tf, results)
+    conds, refusals = conditions(results, model, sc, propulsion=args.propulsion, file=tf.path,
+                                 wave_source=None if waves is None else args.wave_loads)
     cov = model.operation.tested
     if refusals and not (cov is not None and cov.forced):
         raise InputError("; ".join(refusals) + " (--force-speed runs it anyway)",
@@ -186,12 +212,40 @@ def compare(args, tf, results) -> Comparison:
     if verbose:
         n = "" if mc is None else f" x {args.samples + 1} coefficient sets"
         print(f"pmmkit: running {len(results)} trial(s){n} on {model.name}", file=sys.stderr)
-    runs, _ = run_on_model(model, results, tf.ship, coefficients=coefficients)
+    runs, _ = run_on_model(model, results, tf.ship, coefficients=coefficients,
+                           wave_loads=coefficients_w, propulsion=args.propulsion, file=tf.path)
     if sc.note:
         notes.append(sc.note)
     return Comparison(model=model, spec=str(args.model), scaling=sc, runs=runs,
                       conditions=conds, groups=group_rows(runs), monte_carlo=mc, notes=notes,
-                      checks=checks)
+                      checks=checks, waves=waves)
+
+
+#: How a trial's sea becomes the model's, in words (the JSON, the Markdown).
+SEA_RULE = ("a trial in waves is run in its own sea: Froude-scaled to the model (heights, "
+            "depth and wavelengths x lambda, periods x sqrt(lambda)), its direction turned "
+            "into the model's axes (x along the trial's approach heading: a 'from' in the "
+            "record's axes less the approach heading, so a sea from dead ahead of the approach "
+            "is head seas for the model; 'heading', the encounter angle at the approach, as "
+            "given), the mean wave loads evaluated at every step at the encounter angle and "
+            "speed of the moment (pmmkit.models.wave_loads, as 'pmmkit simulate --waves'); "
+            "the wave-frequency motion is not modelled, the trial's is filtered out of its "
+            "record")
+
+
+def _wave_loads(args, model, tf, results):
+    """The coefficients of --wave-loads (as 'pmmkit simulate' reads them) and what the JSON
+    says of them; refused when no trial is in waves."""
+    from pmmkit.cli.simulate import _wave_coefficients
+
+    if not any(r.spec.waves is not None for r in results):
+        raise InputError(f"--wave-loads {args.wave_loads}: no trial of {tf.path.name} is in "
+                         "waves (give waves = \"H=...,T=...,from=...\" in [condition] or a "
+                         "trial), so there is no sea to run the model in", file=tf.path)
+    W = _wave_coefficients(args, model)
+    return W, {"wave_loads": str(args.wave_loads), "method": args.wave_method,
+               "propulsion": args.propulsion, "source": W.source,
+               "coefficients": W.describe(), "notes": list(W.notes), "rule": SEA_RULE}
 
 
 # -- writing ---------------------------------------------------------------------------------
@@ -308,6 +362,7 @@ def _document(comp: Comparison, tf, tables, args) -> dict:
                             "initial turning time and period are its executes) and the "
                             "largest heading change (it depends on how long a run is)",
             "monte_carlo": comp.monte_carlo, "notes": comp.notes,
+            **({} if comp.waves is None else {"waves": comp.waves}),
             "trials": trials, "groups": groups, "labels": dict(LABELS),
             "table_indices": {k: list(v) for k, v in TABLE_INDICES.items()}}
 
@@ -351,6 +406,8 @@ def table_lines(rows: list[dict], kind: str, mc: bool) -> list[str]:
 
 
 def _markdown(comp: Comparison, tf, tables) -> str:
+    from pmmkit.trials.model import PROPULSION_WORDS
+
     m = comp.model
     mc = comp.monte_carlo is not None
     out = [f"# The model against the trials: {m.name}", "",
@@ -360,6 +417,10 @@ def _markdown(comp: Comparison, tf, tables) -> str:
            "by the same functions (pmmkit.trials.analysis.trial_indices).", ""]
     for n in comp.notes:
         out += [f"*{n}*", ""]
+    if comp.waves is not None:
+        w = comp.waves
+        out += [f"Waves: {SEA_RULE}. The loads: {w['source']} (`--wave-loads "
+                f"{w['wave_loads']}`); {PROPULSION_WORDS[w['propulsion']]}.", ""]
     if mc:
         d = comp.monte_carlo
         out += [f"Monte Carlo: {d['samples']} draws of the model's estimates (seed "
@@ -385,6 +446,7 @@ def _markdown(comp: Comparison, tf, tables) -> str:
         if row == "trial":
             for flag in conds[name]["flags"]:
                 out.append(f"- flagged: {flag}")
+            out += [f"- {n}" for n in conds[name]["notes"] if n.startswith("waves:")]
             for n in obj.notes:
                 out.append(f"- {n}")
             out.append("")
@@ -461,5 +523,9 @@ def summary(comp: Comparison) -> None:
         mc = f"; inside the model's 95 % interval: {sum(inside)} of {len(inside)}" if inside \
             else ""
         print(f"  {name}: {text or 'no index compared'}{mc}")
+    if comp.waves is not None:
+        n = sum(c.get("sea_model") is not None for c in comp.conditions)
+        print(f"  waves: {n} trial(s) run in their own sea with the mean wave loads of "
+              f"{comp.waves['wave_loads']} ({comp.waves['propulsion']})")
     for n in comp.notes:
         print(f"  note: {n}")

@@ -124,17 +124,7 @@ def register(subparsers) -> None:
                         "from=DEG (where the waves come from, relative to the approach course: "
                         "0 = ahead, head seas; 90 = from starboard) or heading=DEG (the "
                         "encounter angle at the approach: 180 = head seas); depth=M optional")
-    w.add_argument("--wave-loads", metavar="SOURCE",
-                   help="the wave-load coefficients: a table (CSV, for the model's ship: "
-                        "heading_deg, lambda_over_L, Fn, C_XW ...), a ship TOML with the hull "
-                        "particulars, or a bundled hull (default: the bundled hull of the "
-                        "model's name)")
-    w.add_argument("--wave-method", default="hull", metavar="NAME",
-                   help="the method for a hull source: hull (default), liu-papanikolaou, "
-                        "faltinsen")
-    w.add_argument("--propulsion", choices=("rps", "speed"), default="rps",
-                   help="rps: the calm-water propulsion at fixed revolutions, the ship slows "
-                        "(default); speed: the speed held, the added resistance met by thrust")
+    add_wave_load_flags(w)
     w.add_argument("--lambda-over-L", dest="lambda_over_L", default=None,
                    metavar="A:B:STEP|X[,X..]",
                    help="the wavelengths of --maneuver speed-loss (default 0.3:2.0:0.1; "
@@ -150,6 +140,33 @@ def register(subparsers) -> None:
     add_plot_flags(p)
     add_output_flags(p)
     p.set_defaults(func=run)
+
+
+def add_wave_load_flags(group, *, default_hull: bool = True) -> None:
+    """``--wave-loads SOURCE``, ``--wave-method NAME``, ``--propulsion rps|speed``: the mean
+    wave loads of a model in a sea state, read by :func:`_wave_coefficients` (the same flags
+    in ``pmmkit simulate`` and ``pmmkit trials``).
+
+    ``default_hull``: without --wave-loads the bundled hull of the model's name is taken
+    (simulate); False: --wave-loads is what asks for the waves, and --wave-method and
+    --propulsion default to None (so that the caller can tell them given without it; None
+    means hull and rps).
+    """
+    group.add_argument(
+        "--wave-loads", metavar="SOURCE",
+        help="the wave-load coefficients: a table (CSV, for the model's ship: heading_deg, "
+             "lambda_over_L, Fn, C_XW ...), a ship TOML with the hull particulars, or a "
+             "bundled hull" + (" (default: the bundled hull of the model's name)"
+                               if default_hull else ""))
+    group.add_argument("--wave-method", default="hull" if default_hull else None,
+                       metavar="NAME",
+                       help="the method for a hull source: hull (default), liu-papanikolaou, "
+                            "faltinsen")
+    group.add_argument("--propulsion", choices=("rps", "speed"),
+                       default="rps" if default_hull else None,
+                       help="rps: the calm-water propulsion at fixed revolutions, the ship "
+                            "slows (default); speed: the speed held, the added resistance met "
+                            "by thrust")
 
 
 def _is_table(spec) -> bool:

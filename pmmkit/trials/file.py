@@ -7,7 +7,8 @@
     [channels]      quantity -> column (name or 0-based index) or {column, unit, scale}
     [analysis]      rudder_threshold, approach_window, cutoff, steady_at, point_x: defaults
     [condition]     depth (m, the water depth at the records' scale), waves (the sea state,
-                    as ``pmmkit simulate --waves`` takes it): defaults; absent: deep, calm
+                    as ``pmmkit simulate --waves`` takes it, ``from`` in the record's own
+                    axes: :func:`sea_words`): defaults; absent: deep, calm
     [[trials]]      file, label, kind, rudder, heading, side and any key of the tables above
 
 Every key is checked (an unknown key is an error naming it and the valid keys); paths are
@@ -25,11 +26,11 @@ from pmmkit import _validate
 from pmmkit.errors import InputError
 from pmmkit.io.motion import MOTION_LAYOUTS
 from pmmkit.limits import read_input_toml
-from pmmkit.seakeeping.sea import parse_waves
+from pmmkit.seakeeping.sea import parse_waves, wave_table
 from pmmkit.units import unit_factor
 
 __all__ = ["TrialShip", "TrialSpec", "TrialsFile", "ChannelMap", "KINDS", "CHANNELS",
-           "CHANNEL_DIMENSION", "SIGNS", "load_trials", "parse_trials"]
+           "CHANNEL_DIMENSION", "SIGNS", "load_trials", "parse_trials", "sea_words"]
 
 KINDS = ("turning", "zigzag", "pullout", "spiral", "course_keeping")
 #: The quantities a trial record may hold; x_dot, y_dot are velocities in the earth axes.
@@ -133,9 +134,14 @@ class TrialSpec:
     depth : float or None
         Water depth of the trial, m at the records' scale (None: deep water, not stated).
     waves : str or None
-        The sea state of the trial in words (None: calm water); given as ``pmmkit simulate
-        --waves`` takes it (``H=0.1,T=1.2,from=0`` or a table of those keys) and checked by
-        :func:`pmmkit.seakeeping.sea.parse_waves`.
+        The sea state of the trial in words (None: calm water, :func:`sea_words`); given as
+        ``pmmkit simulate --waves`` takes it (``H=0.1,T=1.2,from=0`` or a table of those keys)
+        and checked by :func:`pmmkit.seakeeping.sea.parse_waves`, except that ``from`` is the
+        direction the waves come from in the record's own axes (:func:`sea_words`).
+    wave_keys : dict or None
+        The keys of the sea state as given (numbers; at the records' scale, ``from`` in the
+        record's axes), from which :func:`pmmkit.trials.model.model_sea` makes the sea of
+        the model's run.
     """
 
     index: int
@@ -162,6 +168,7 @@ class TrialSpec:
     rudder_channels: Mapping = field(default_factory=dict, compare=False)
     depth: float | None = None
     waves: str | None = None
+    wave_keys: Mapping | None = field(default=None, compare=False)
 
     @property
     def key(self) -> str:
@@ -322,8 +329,44 @@ def _condition_values(table: Mapping, where: str, path, ship: TrialShip) -> dict
             raise InputError(f"expected the sea state as a string (H=0.1,T=1.2,from=0) or a "
                              f"table of those keys, got {w!r}", file=path, key=f"{where}.waves")
         sea = parse_waves(w, key=f"{where}.waves", file=path)
-        out["waves"] = sea.describe(ship.L)
+        keys = wave_table(w, key=f"{where}.waves", file=path)
+        out["waves"] = sea_words(sea, keys, ship.L)
+        out["wave_keys"] = keys
     return out
+
+
+def sea_words(sea, keys: Mapping, L: float | None = None) -> str:
+    """A trial's sea state in words.
+
+    A trial gives the waves' direction one of two ways: ``heading`` (deg), the encounter angle
+    at the trial's approach in pmmkit's convention (180 = head seas, 90 = waves from
+    starboard), as ``pmmkit simulate --waves`` takes it; or ``from`` (deg), the direction the
+    waves come **from** in the record's own earth axes: what the record's heading channel,
+    with its declared ``heading_sign``, would read (in degrees, whatever the channel's unit)
+    for a ship sailing straight into them (a compass heading channel: from = 270 is a sea
+    from the west). Unlike
+    ``pmmkit simulate``'s ``from``, it is not relative to the approach course: a head sea at
+    the approach has ``from`` equal to the approach heading as the channel reads it. The
+    words of the first are :meth:`pmmkit.seakeeping.sea.RegularSea.describe`'s; of the second,
+    the same words with the direction as given (the encounter angle at the approach needs the
+    record's approach heading: :func:`pmmkit.trials.model.model_sea`).
+
+    Parameters
+    ----------
+    sea : RegularSea or IrregularSea
+        The sea as :func:`pmmkit.seakeeping.sea.parse_waves` reads the keys.
+    keys : mapping
+        The keys as given (:func:`pmmkit.seakeeping.sea.wave_table`).
+    L : float, optional
+        The ship's length, m (for lambda / L).
+    """
+    text = sea.describe(L)
+    if "from" not in keys:
+        return text
+    # the height, period and wavelength of the words; the direction as the trial gives it
+    head = text[:text.rindex(" at the approach")].rsplit(", ", 1)[0]
+    return (f"{head}, coming from {float(keys['from']):g} deg in the record's axes (the "
+            "heading its heading channel reads for a ship sailing into them)")
 
 
 def _record_path(rel, path: Path, key: str) -> Path:

@@ -33,10 +33,23 @@ The trials of one kind are simulated as one batch (one integration of trials x d
 members, each with its own U0 and rudder movements); different kinds run apart because their
 runs differ in length by up to a factor of ten (a spiral against a turn).
 
+**Waves.** A trial in waves (``waves`` of the trial or of ``[condition]``) is run in its own
+sea when the caller gives the mean wave-load coefficients of the model's ship
+(``wave_loads``: :class:`pmmkit.seakeeping.WaveLoadCoefficients`, as ``pmmkit simulate
+--wave-loads`` reads them): the model becomes
+:class:`pmmkit.models.wave_loads.WaveLoadedModel` in that sea, the mean loads evaluated at
+every step at the encounter angle and speed of the moment, as in ``pmmkit simulate --waves``.
+The sea (:func:`model_sea`) is the trial's Froude-scaled to the model (heights, wavelengths and
+depth x lambda, periods x sqrt(lambda)) and turned into the model's axes, x along the trial's
+approach heading: a ``from`` in the record's axes (:func:`pmmkit.trials.file.sea_words`) less
+the approach heading psi0. The trials of one kind in one sea are one batch (the step that of
+the whole kind, so that a calm trial runs as it would without the waves of the others).
+Without ``wave_loads`` every trial runs in calm water and one in waves is flagged.
+
 Checked before anything runs (:func:`conditions`): a trial whose Froude number lies outside
 the speeds the model's data cover warns (:meth:`pmmkit.models.coverage.Coverage.findings`;
 near the critical speed of shallow water it is refused, as ``pmmkit simulate`` refuses it),
-and a trial in shallow water or in waves against a calm deep-water model is flagged.
+and a trial in shallow water, or in waves against a calm-water run, is flagged.
 """
 
 from __future__ import annotations
@@ -50,17 +63,20 @@ import numpy as np
 from pmmkit.errors import InputError, PmmkitWarning
 from pmmkit.models.base import ManoeuvringModel
 from pmmkit.models.coverage import froude
+from pmmkit.models.wave_loads import SeaLoads, WaveLoadedModel
+from pmmkit.seakeeping.sea import parse_waves
 from pmmkit.simulation.indices import (pull_out_indices, spiral_indices, turning_indices,
                                        zigzag_indices)
 from pmmkit.simulation.integration import Trajectory, divergence_message
 from pmmkit.simulation.manoeuvres import rudder_moves_run
 from pmmkit.trials.analysis import TrialResult, index_unit, repeat_groups, trial_indices
-from pmmkit.trials.file import TrialShip
+from pmmkit.trials.file import TrialShip, TrialSpec
 from pmmkit.trials.record import TrialRecord
 
-__all__ = ["Scaling", "ModelTrial", "scaling", "rudder_orders", "conditions", "run_on_model",
+__all__ = ["Scaling", "ModelTrial", "scaling", "rudder_orders", "model_sea", "conditions",
+           "run_on_model",
            "deviation_rows", "group_rows", "KINDS", "NOT_COMPARED", "DEEP_H_OVER_T",
-           "LONGER", "STEP_PRIME"]
+           "LONGER", "STEP_PRIME", "PROPULSION_WORDS"]
 
 #: The trial kinds a model is run for. A course-keeping trial is the ship and its autopilot in
 #: a closed loop: its rudder, run again open-loop, does not test the model's course keeping,
@@ -213,7 +229,60 @@ def rudder_orders(rec: TrialRecord, model: ManoeuvringModel, sc: Scaling, thresh
              "rates_deg_s": np.array(rates), "start_deg": start}, notes)
 
 
-def conditions(results: list[TrialResult], model: ManoeuvringModel, sc: Scaling
+def model_sea(spec: TrialSpec, rec: TrialRecord, sc: Scaling, file=None):
+    """The sea of a trial's run on the model: the trial's sea at the model's scale, in the
+    model's axes.
+
+    Froude scaling with the trials' :class:`Scaling` (lambda = L_model / L_trial): heights,
+    the water depth (the sea's own ``depth`` or the trial's) and so the wavelengths x lambda,
+    periods x sqrt(lambda); steepness, lambda / L and the encounter angles are kept. The
+    direction: ``heading`` (the encounter angle at the approach) is kept; ``from`` (the
+    direction the waves come from in the record's axes, as its heading channel with its
+    declared ``heading_sign`` reads headings, :func:`pmmkit.trials.file.sea_words`) becomes
+    ``from`` relative to the approach course, as ``pmmkit simulate --waves`` takes it:
+    from - psi0, psi0 the approach heading of the record (both in pmmkit's sense, positive to
+    starboard). A sea from dead ahead of the approach is head seas for the model.
+
+    Parameters
+    ----------
+    spec : TrialSpec
+        The trial (its ``wave_keys``, ``heading_sign``, ``depth``).
+    rec : TrialRecord
+        Its cleaned record (``psi0``, rad).
+    sc : Scaling
+        The trials' scaling to the model (:func:`scaling`).
+    file : path, optional
+        The trials file, named by an error.
+
+    Returns
+    -------
+    RegularSea or IrregularSea or None
+        None: the trial ran in calm water.
+
+    Raises
+    ------
+    InputError
+        A sea the scaled depth breaks (the rules of :func:`pmmkit.seakeeping.sea.parse_waves`).
+    """
+    if spec.wave_keys is None:
+        return None
+    keys = {k: float(v) for k, v in spec.wave_keys.items()}
+    lam, s = sc.factor, sc.root
+    for k in ("H", "Hs", "depth"):
+        if k in keys:
+            keys[k] *= lam
+    for k in ("T", "Tp"):
+        if k in keys:
+            keys[k] *= s
+    if "from" in keys:
+        frm = keys["from"] if spec.heading_sign == "starboard_positive" else -keys["from"]
+        keys["from"] = float(np.mod(frm - math.degrees(rec.psi0), 360.0))
+    depth = None if spec.depth is None else spec.depth * lam
+    return parse_waves(keys, depth=depth, key=f"{spec.key}.waves", file=file)
+
+
+def conditions(results: list[TrialResult], model: ManoeuvringModel, sc: Scaling, *,
+               wave_source: str | None = None, propulsion: str = "rps", file=None
                ) -> tuple[list[dict], list[str]]:
     """The speed, the water depth and the waves of every trial beside the model's.
 
@@ -222,9 +291,23 @@ def conditions(results: list[TrialResult], model: ManoeuvringModel, sc: Scaling
     (list of dict, list of str)
         Per trial: ``U0_m_s`` (the trial's), ``U0_model_m_s`` (at the model's scale), ``Fn``,
         ``depth_m``, ``h_over_T``, ``waves``, ``flags`` (sentences: a speed outside the
-        model's data, shallow water or waves against a calm deep-water model) and ``notes``;
-        and the refusals (a trial near the critical speed of shallow water the model's tests
-        stayed below; raised by the caller unless the model is forced).
+        model's data, shallow water, or waves against a calm-water run) and ``notes``; a trial
+        in waves run in its sea (``wave_loads`` given) also ``sea_model`` (the model's sea in
+        words, :func:`model_sea`), ``wave_direction_model_deg`` (mu, deg, the direction the
+        waves travel toward in the model's axes) and ``encounter_at_approach_deg`` (chi at
+        the approach, 180 = head seas), with a note instead of the flag; and the refusals (a
+        trial near the critical speed of shallow water the model's tests stayed below; raised
+        by the caller unless the model is forced).
+
+    Other parameters
+    ----------------
+    wave_source : str, optional
+        The mean wave loads a trial in waves is run with (:func:`run_on_model`), in words
+        (e.g. ``pmmkit simulate --wave-loads``'s SOURCE); None: calm-water runs.
+    propulsion : {"rps", "speed"}
+        How the model meets the added resistance (:mod:`pmmkit.models.wave_loads`), said.
+    file : path, optional
+        The trials file, named by an error of :func:`model_sea`.
     """
     s, ship = sc.root, model.ship
     cov = model.operation.tested
@@ -259,13 +342,31 @@ def conditions(results: list[TrialResult], model: ManoeuvringModel, sc: Scaling
             notes.append(f"the trial's depth {spec.depth:g} m is h/T = {hT:.3g}: "
                          + ("deep water, as the model's" if model_hT is None else
                             "the model's tests' depth"))
-        if spec.waves is not None:
+        sea = None
+        if spec.waves is not None and wave_source is not None:
+            sea = model_sea(spec, rec, sc, file=file)
+            notes.append(f"waves: the model ran in the trial's sea, at the model's scale "
+                         f"{sea.describe(ship.L)}, with the mean wave loads of {wave_source} "
+                         f"({PROPULSION_WORDS[propulsion]}); the wave-frequency motion is not "
+                         "modelled (the trial's is filtered out of its record)")
+        elif spec.waves is not None:
             flags.append(f"waves: the trial ran in {spec.waves}, against a calm-water model: "
                          "the deviation holds the waves' effect (the added resistance and "
                          "drift forces) the model lacks")
-        out.append({"U0_m_s": rec.U0, "U0_model_m_s": U, "Fn": Fn, "depth_m": spec.depth,
-                    "h_over_T": hT, "waves": spec.waves, "flags": flags, "notes": notes})
+        c = {"U0_m_s": rec.U0, "U0_model_m_s": U, "Fn": Fn, "depth_m": spec.depth,
+             "h_over_T": hT, "waves": spec.waves, "flags": flags, "notes": notes}
+        if sea is not None:
+            c.update(sea_model=sea.describe(ship.L), wave_direction_model_deg=sea.mu_deg,
+                     encounter_at_approach_deg=sea.approach_heading_deg)
+        out.append(c)
     return out, refusals
+
+
+#: The propulsion in waves in words (:mod:`pmmkit.models.wave_loads`).
+PROPULSION_WORDS = {"rps": "propulsion rps: the calm-water propulsion of the approach speed at "
+                            "fixed revolutions, so the model slows in the waves",
+                    "speed": "propulsion speed: the speed held, the added resistance met by "
+                             "thrust"}
 
 
 @dataclass
@@ -357,7 +458,8 @@ def _batch_indices(arrays: dict, res: TrialResult) -> dict:
 
 
 def run_on_model(model: ManoeuvringModel, results: list[TrialResult], ship: TrialShip, *,
-                 coefficients: dict | None = None, dt: float | None = None
+                 coefficients: dict | None = None, dt: float | None = None,
+                 wave_loads=None, propulsion: str = "rps", file=None
                  ) -> tuple[list[ModelTrial], Scaling]:
     """Run every trial on the model, from its approach speed with its measured rudder.
 
@@ -376,6 +478,15 @@ def run_on_model(model: ManoeuvringModel, results: list[TrialResult], ship: Tria
     dt : float, optional
         Integration step, s at the model's scale (default :data:`STEP_PRIME` L/U0 of the
         slowest trial of a kind).
+    wave_loads : WaveLoadCoefficients, optional
+        The mean wave-load coefficients of the model's ship: a trial in waves then runs in its
+        own sea (:func:`model_sea`) on
+        :class:`pmmkit.models.wave_loads.WaveLoadedModel`, the trials of one kind in one sea
+        one batch. None: every trial in calm water.
+    propulsion : {"rps", "speed"}
+        How the model meets the added resistance in waves (:mod:`pmmkit.models.wave_loads`).
+    file : path, optional
+        The trials file, named by an error of the sea.
 
     Returns
     -------
@@ -411,15 +522,27 @@ def run_on_model(model: ManoeuvringModel, results: list[TrialResult], ship: Tria
     out: list[ModelTrial | None] = [None] * len(results)
     for kind in KINDS:
         idx = [j for j, (res, _, _) in enumerate(prepared) if res.spec.kind == kind]
-        if idx:
-            for j, mt in zip(idx, _run_kind(model, [prepared[j] for j in idx], sc, n_sets,
-                                            coefficients, dt)):
+        if not idx:
+            continue
+        # the step of the whole kind: a trial runs alike whatever sea the others ran in
+        step = dt if dt is not None else STEP_PRIME * model.ship.L / float(
+            np.min([prepared[j][0].record.U0 * sc.root for j in idx]))
+        seas: dict = {}  # sea (None: calm) -> the trials in it, in the trials' order
+        for j in idx:
+            res = prepared[j][0]
+            sea = None if wave_loads is None else model_sea(res.spec, res.record, sc, file)
+            seas.setdefault(sea, []).append(j)
+        for sea, js in seas.items():
+            batch = model if sea is None else WaveLoadedModel(
+                model, SeaLoads(wave_loads, sea, propulsion))
+            for j, mt in zip(js, _run_kind(batch, [prepared[j] for j in js], sc, n_sets,
+                                           coefficients, step)):
                 out[j] = mt
     return out, sc
 
 
 def _run_kind(model, items, sc: Scaling, n_sets: int, coefficients, dt) -> list[ModelTrial]:
-    """The trials of one kind (and every coefficient set) as one batch."""
+    """The trials of one kind in one sea (and every coefficient set) as one batch."""
     s = sc.root
     n_trials = len(items)
     width = max(o["times"].size for _, o, _ in items)

@@ -7,6 +7,11 @@ options); every trial is run on it from its own approach speed with its measured
 (:func:`pmmkit.trials.model.run_on_model`), and written next to the trials' own files:
 ``model_vs_trials.csv`` / ``.json`` / ``.md`` (the deviation tables), ``model/<label>.csv``
 (the model's runs at the trials' scale) and the overlays in ``plots/``.
+
+With ``--wave-loads SOURCE`` (``--wave-method``, ``--propulsion``: the flags of ``pmmkit
+simulate``, :func:`pmmkit.cli.simulate.add_wave_load_flags`, read by the same
+:func:`pmmkit.cli.simulate._wave_coefficients`) a trial in waves runs on the model in its own
+sea (:func:`pmmkit.trials.model.model_sea`); without it, in calm water, flagged.
 """
 
 from __future__ import annotations

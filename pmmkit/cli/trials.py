@@ -29,6 +29,9 @@ _EXAMPLES = (
      "deviation of every index"),
     ("pmmkit trials trials.toml --model deep --base kvlcc2-model --samples 200 --out vs",
      "a derivative table on a base, with the model's 95 % intervals"),
+    ("pmmkit trials trials.toml --model kvlcc2-model --wave-loads kvlcc2 --out vs",
+     "the trials in waves each run in its own sea, with the mean wave loads of the bundled "
+     "KVLCC2 hull (docs/trials.md, 'Trials in waves')"),
 )
 
 def register(subparsers) -> None:
@@ -53,8 +56,12 @@ def register(subparsers) -> None:
                     "DIR/model_vs_trials.csv, .json and .md tabulate trial, model and E% = "
                     "(model - trial) / trial of every index (with --samples N the model's 95 "
                     "% interval and whether the trial lies inside it), with the model's runs "
-                    "in DIR/model and overlays in DIR/plots. The file format is in "
-                    "docs/trials.md. Nothing is written if anything fails.",
+                    "in DIR/model and overlays in DIR/plots. With --wave-loads SOURCE a "
+                    "trial in waves (waves = ... in the trials file, 'from' in the record's "
+                    "own axes) runs on the model in its own sea, Froude-scaled and turned by "
+                    "the trial's approach heading, with the mean wave loads of SOURCE (as "
+                    "'pmmkit simulate --waves'); without it, in calm water, flagged. The file "
+                    "format is in docs/trials.md. Nothing is written if anything fails.",
         epilog=_help.epilog(_EXAMPLES), formatter_class=_help.Formatter)
     p.add_argument("trials", metavar="TRIALS.toml", help="the trials file")
     p.add_argument("--out", required=True, metavar="DIR",

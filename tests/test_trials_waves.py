@@ -203,6 +203,7 @@ def test_the_files_say_the_sea_and_the_loads(in_waves):
     assert "wave-frequency motion is not modelled" in w["rule"]
 
 
+@pytest.mark.slow
 def test_the_markdown_notes_the_sea(cli, waves_dir, tmp_path):
     """One trial in waves and one calm, through the command: the Markdown says the rule and
     notes the trial's sea; the calm trial says nothing of waves."""
@@ -336,7 +337,8 @@ def test_wave_loads_without_a_trial_in_waves(cli, waves_dir, tmp_path):
      "--wave-method go with --wave-loads SOURCE"),
     (["--model", "kvlcc2-model", "--wave-loads", "nothing.csv"], "nothing.csv"),
     (["--model", "kvlcc2-model", "--wave-loads", "kvlcc2", "--wave-method", "guess"], "guess"),
-    (["--model", "kvlcc2-model", "--wave-loads", "s175"], "not the same hull"),
+    pytest.param(["--model", "kvlcc2-model", "--wave-loads", "s175"], "not the same hull",
+                 marks=pytest.mark.slow),
 ])
 def test_bad_wave_flags_are_one_clear_error(cli, waves_dir, tmp_path, argv, message):
     line = _one_line_exit_2(cli, ["trials", waves_dir / "TRIALS.toml", "--no-checks"] + argv,
@@ -355,3 +357,23 @@ def test_bad_seas_of_a_trial_are_refused_on_reading(waves_dir, waves, message):
     (waves_dir / "BAD.toml").write_text(text)
     with pytest.raises(InputError, match=message):
         load_trials(waves_dir / "BAD.toml")
+
+
+@pytest.mark.slow
+def test_a_monte_carlo_in_waves_has_the_nominal_run_as_set_zero(waves_dir, kvlcc2_model):
+    """Draws of the model in a trial's sea: set 0 is the nominal run in that sea, the draws
+    spread about it."""
+    tf = load_trials(waves_dir / "TRIALS.toml")
+    results = [analyse_trial(next(s for s in tf.trials if s.label == "wavy"), tf.ship)]
+    W = _wave_coefficients(argparse.Namespace(wave_loads="kvlcc2", wave_method="hull"),
+                           kvlcc2_model)
+    Nv = float(kvlcc2_model.hull.as_dict()["Nv"])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        nominal, _ = run_on_model(kvlcc2_model, results, tf.ship, wave_loads=W)
+        mc, _ = run_on_model(kvlcc2_model, results, tf.ship, wave_loads=W,
+                             coefficients={"Nv": np.array([Nv, 0.9 * Nv, 1.1 * Nv])})
+    for k, v in nominal[0].values.items():
+        assert mc[0].values[k] == pytest.approx(v, rel=1e-12, abs=1e-12), k
+    td = mc[0].samples["tactical_diameter_L"]
+    assert td.size == 2 and td.min() < nominal[0].values["tactical_diameter_L"] < td.max()

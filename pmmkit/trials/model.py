@@ -74,9 +74,8 @@ from pmmkit.trials.file import TrialShip, TrialSpec
 from pmmkit.trials.record import TrialRecord
 
 __all__ = ["Scaling", "ModelTrial", "scaling", "rudder_orders", "model_sea", "conditions",
-           "run_on_model",
-           "deviation_rows", "group_rows", "KINDS", "NOT_COMPARED", "DEEP_H_OVER_T",
-           "LONGER", "STEP_PRIME", "PROPULSION_WORDS"]
+           "run_on_model", "deviation_rows", "group_rows", "KINDS", "NOT_COMPARED",
+           "DEEP_H_OVER_T", "LONGER", "STEP_PRIME", "PROPULSION_WORDS"]
 
 #: The trial kinds a model is run for. A course-keeping trial is the ship and its autopilot in
 #: a closed loop: its rudder, run again open-loop, does not test the model's course keeping,
@@ -292,7 +291,7 @@ def conditions(results: list[TrialResult], model: ManoeuvringModel, sc: Scaling,
         Per trial: ``U0_m_s`` (the trial's), ``U0_model_m_s`` (at the model's scale), ``Fn``,
         ``depth_m``, ``h_over_T``, ``waves``, ``flags`` (sentences: a speed outside the
         model's data, shallow water, or waves against a calm-water run) and ``notes``; a trial
-        in waves run in its sea (``wave_loads`` given) also ``sea_model`` (the model's sea in
+        in waves run in its sea (``wave_source`` given) also ``sea_model`` (the model's sea in
         words, :func:`model_sea`), ``wave_direction_model_deg`` (mu, deg, the direction the
         waves travel toward in the model's axes) and ``encounter_at_approach_deg`` (chi at
         the approach, 180 = head seas), with a note instead of the flag; and the refusals (a

@@ -9,7 +9,8 @@ the sea stated in the record's own axes, and run through the command on the same
 indices come back within the calm-water closed loop's tolerances (tests/test_trials_model.py)
 when the model runs in the trial's sea, and are clearly off (the circle drifts) when it runs in
 calm water or in the sea not turned by the record's approach heading. A heading channel
-declared port-positive gives the same. The calm trial of the same file runs as without waves,
+declared port-positive gives the same, and so does a port turn in an irregular sea with the
+speed held (--propulsion speed). The calm trial of the same file runs as without waves,
 number for number. Model-scale records in waves against the full-scale KVLCC2: the sea
 Froude-scaled. The sea of the model run itself (scale and direction), and the error cases.
 """
@@ -377,3 +378,29 @@ def test_a_monte_carlo_in_waves_has_the_nominal_run_as_set_zero(waves_dir, kvlcc
         assert mc[0].values[k] == pytest.approx(v, rel=1e-12, abs=1e-12), k
     td = mc[0].samples["tactical_diameter_L"]
     assert td.size == 2 and td.min() < nominal[0].values["tactical_diameter_L"] < td.max()
+
+
+@pytest.mark.slow
+def test_an_irregular_sea_with_the_speed_held_reads_back(kvlcc2_model, tmp_path):
+    """A port turn in a JONSWAP sea from 45 deg off the port bow, simulated with the speed
+    held (--propulsion speed): run with the same propulsion it reads back within the closed
+    loop's tolerances; with the propeller at fixed rps instead, it is clearly off."""
+    wm, loads = _in_waves(argparse.Namespace(
+        waves="Hs=0.12,Tp=2.1,gamma=3.3,from=-45", wave_loads="kvlcc2", wave_method="hull",
+        propulsion="speed"), kvlcc2_model)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        turn, _ = turning_circle(wm, 35.0, "port", dt=0.05, psi_end_deg=600.0)
+    tank_file(tmp_path / "w.dat", trial_record(turn, dt=0.05, seed=4, heading_deg=TURN_AXES))
+    trials_toml(tmp_path / "T.toml", [tank_entry(
+        "w.dat", label="w", extra=f'waves = "Hs=0.12,Tp=2.1,gamma=3.3,from={TURN_AXES - 45:g}"')])
+    tf = load_trials(tmp_path / "T.toml")
+    results = [analyse_trial(s, tf.ship) for s in tf.trials]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        held, _ = run_on_model(kvlcc2_model, results, tf.ship, wave_loads=loads.coefficients,
+                               propulsion="speed")
+        rps, _ = run_on_model(kvlcc2_model, results, tf.ship, wave_loads=loads.coefficients)
+    _within_closed_loop({r["index"]: r for r in deviation_rows(held[0])}, "turning")
+    off = {r["index"]: r for r in deviation_rows(rps[0])}
+    assert abs(off["tactical_diameter_L"]["E_percent"]) > 3

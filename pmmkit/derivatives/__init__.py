@@ -16,12 +16,30 @@ ship's particulars) and ``driver`` (campaign -> table and files).
 """
 
 
-from pmmkit.derivatives.analysis import CampaignResults, analyse_run, analyse_runs
-from pmmkit.derivatives.driver import CampaignAnalysis, analyse_campaign
-from pmmkit.derivatives.results import DERIVATIVE_COLUMNS, Derivative, Refusal, RunResult
-from pmmkit.derivatives.runs import PreparedRun, RunLike, prepare_run
-from pmmkit.derivatives.table import DerivativeTable
+import importlib
+
+#: Name -> the module of the package that defines it, loaded when the name is first used: a
+#: table read back for a model (``import pmmkit.derivatives.table``) does not load the
+#: analysis, whose fits pull statsmodels and scipy.stats (about 1 s of imports).
+_EXPORTS = {**dict.fromkeys(("CampaignResults", "analyse_run", "analyse_runs"), "analysis"),
+            **dict.fromkeys(("CampaignAnalysis", "analyse_campaign"), "driver"),
+            **dict.fromkeys(("DERIVATIVE_COLUMNS", "Derivative", "Refusal", "RunResult"),
+                            "results"),
+            **dict.fromkeys(("PreparedRun", "RunLike", "prepare_run"), "runs"),
+            "DerivativeTable": "table"}
 
 __all__ = ["analyse_campaign", "CampaignAnalysis", "analyse_runs", "analyse_run",
            "CampaignResults", "Derivative", "DerivativeTable", "Refusal", "RunResult",
            "PreparedRun", "RunLike", "prepare_run", "DERIVATIVE_COLUMNS"]
+
+
+def __getattr__(name):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

@@ -30,7 +30,6 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import stats
 
 from pmmkit.campaign.uncertainty_table import STATISTICAL_ONLY
 from pmmkit.derivatives.covariance import JointCovariance
@@ -128,6 +127,10 @@ class UncertaintyBudget:
             The table's estimates by covariance key (u_A = its standard error, nu_A its
             degrees of freedom).
         """
+        # deferred: scipy.stats costs ~0.3 s to import, and a table read for a model or a
+        # simulation never combines a budget
+        from scipy import stats
+
         ub = self.u_b
         out = []
         for i, key in enumerate(self.keys):

@@ -12,7 +12,6 @@ import math
 from dataclasses import dataclass, field
 
 import pandas as pd
-from scipy import stats
 
 from pmmkit._json import json_ready
 from pmmkit.record import time_word
@@ -35,6 +34,9 @@ def t_interval(value: float, se: float, dof: float, alpha: float = 0.05) -> tupl
     """Two-sided (1 - alpha) t-interval value -/+ t(1 - alpha/2, dof) se."""
     if not (math.isfinite(se) and math.isfinite(value)):
         return (math.nan, math.nan)
+    # deferred: scipy.stats costs ~0.3 s to import; a table read for a model needs no interval
+    from scipy import stats
+
     q = stats.t.ppf(1.0 - alpha / 2.0, max(dof, 1.0)) if math.isfinite(dof) else \
         stats.norm.ppf(1.0 - alpha / 2.0)
     return (value - q * se, value + q * se)

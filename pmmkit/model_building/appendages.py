@@ -30,9 +30,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from pmmkit.captive.kinematics import nominal_motion
 from pmmkit.errors import InputError
-from pmmkit.fitting.cyclefit import CoefficientEstimate
 from pmmkit.models.base import ManoeuvringModel
 from pmmkit.models.files import froude_scaled
 
@@ -164,6 +162,11 @@ class AppendageForces:
         return replace(row, mean=mean)
 
     def _harmonics_row(self, row, values, ship, yaw_mechanism):
+        # deferred: the fit kernels pull scipy.stats (~0.3 s of imports); only the
+        # mmg_appended route's summary tables of PMM runs come here
+        from pmmkit.captive.kinematics import nominal_motion
+        from pmmkit.fitting.cyclefit import CoefficientEstimate
+
         T = 2 * math.pi / row.omega
         t = np.arange(_SAMPLES) * (T / _SAMPLES)
         # PMM runs are hull runs: the rudder at the set-up's angle

@@ -41,7 +41,6 @@ import numpy as np
 from pmmkit.campaign.file import load_campaign
 from pmmkit.campaign.setup_table import Setup, parse_setup
 from pmmkit.conventions import canonical_name, parse_name, sname_to_mmg
-from pmmkit.derivatives.driver import ANALYSIS_OPTIONS, analyse_campaign
 from pmmkit.derivatives.results import STEADY_SOURCE, Derivative
 from pmmkit.derivatives.table import DerivativeTable
 from pmmkit.errors import InputError, PmmkitWarning
@@ -965,6 +964,8 @@ def _mmg_appended(dset: DerivativeTable, setup: Setup, base, drop, keep_base, na
     # the base's rudder leaves each run at the angle it had: its rudder key, or for the hull
     # runs (no key) the set-up's rudder_angle
     offset = AppendageForces(scaled, U0, rps=rps, parts=parts, rudder_angle=hull_angle)
+    # deferred: the analysis (statsmodels, scipy.stats: ~1 s of imports) runs in this route only
+    from pmmkit.derivatives.driver import ANALYSIS_OPTIONS, analyse_campaign
     names = {v: k for k, v in ANALYSIS_OPTIONS.items()}
     overrides = {names[k]: v for k, v in dset.analysis_options.items() if k in names}
     with warnings.catch_warnings():

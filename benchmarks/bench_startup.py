@@ -15,6 +15,17 @@ It also lists the heavy modules ``import pmmkit.cli`` pulls in (must be none; th
 tests/test_cli_usability.py asserts the same). Exit status 1 when a target is missed, so it
 can be run as a check; timings on a shared machine vary from run to run: the best of N is
 reported. ``--write`` stores the table in benchmarks/results_startup.md.
+
+Import cost per command path (issue 24), the second table: in a fresh interpreter, the time
+of importing the modules a command imports before its first computation (``PATHS``: the
+imports at the top of the command's function and of what it calls first, read from
+pmmkit/cli), and the time every import of a whole run of the command took (the outermost
+``import`` statements and ``importlib.import_module`` calls timed, those of the work
+included). Target: a table-based ``pmmkit simulate`` or ``pmmkit model`` (a derivative table
+on ``--base``) pays <= 0.3 s of imports before its work. ``--baseline DIR`` (a checkout of
+older code, e.g. the main branch) runs each path there too, in turn with this tree (A B A B
+...), and gives the ratio this / baseline of each pair, median of the pairs: the machine is
+shared, and pairs keep the ratio meaningful while its speed drifts.
 """
 
 from __future__ import annotations
@@ -22,6 +33,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -47,6 +59,155 @@ def run_once(argv: list[str]) -> tuple[float, float, int]:
     return wall, rss, p.returncode
 
 
+#: Command path -> (the modules its command imports before its first computation, the argv of
+#: a whole run of it, or None). The argv ``{out}`` is a fresh output path.
+TABLE = str(ROOT / "datasets" / "s175_seed" / "deep_calm")
+_SIMULATE = ["pmmkit.cli", "pmmkit.cli.simulate", "numpy", "pmmkit._json", "pmmkit.simulation.imo",
+             "pmmkit.simulation.manoeuvres", "pmmkit.models", "pmmkit.models.checks"]
+PATHS = {
+    "pmmkit --help": (["pmmkit.cli"], ["--help"]),
+    "pmmkit simulate MODEL (a model file)": (
+        _SIMULATE, ["simulate", "kvlcc2", "--maneuver", "turning", "--no-plots", "-q",
+                    "--out", "{out}"]),
+    "pmmkit simulate TABLE --base s175": (
+        _SIMULATE + ["pmmkit.cli.model", "pmmkit.model_building"],
+        ["simulate", TABLE, "--base", "s175", "--maneuver", "turning", "--no-plots", "-q",
+         "--out", "{out}"]),
+    "pmmkit model TABLE --base s175": (
+        ["pmmkit.cli", "pmmkit.cli.model", "pmmkit.model_building", "pmmkit.outputs",
+         "pmmkit.models.checks"],
+        ["model", TABLE, "--base", "s175", "--out", "{out}.json"]),
+    "import pmmkit.model_building": (["pmmkit.model_building"], None),
+    "import pmmkit.simulation.manoeuvres, pmmkit.models": (
+        ["pmmkit.simulation.manoeuvres", "pmmkit.models"], None),
+    "pmmkit analyze (the analysis, for reference)": (
+        ["pmmkit.cli", "pmmkit.cli.analyze", "pmmkit.derivatives.driver"], None),
+}
+#: The paths the target of issue 24 is about, and the target (s of imports before the work).
+TABLE_PATHS = ("pmmkit simulate TABLE --base s175", "pmmkit model TABLE --base s175")
+IMPORT_TARGET = 0.3
+
+# A child that times the imports of a module list (s).
+_IMPORTS_CHILD = """
+import importlib, sys, time
+t0 = time.perf_counter()
+for m in sys.argv[1:]:
+    importlib.import_module(m)
+print(time.perf_counter() - t0)
+"""
+
+# A child that runs a command and times every outermost import of the run (s): the import
+# statements (builtins.__import__) and importlib.import_module, nested ones inside the outer.
+_RUN_CHILD = """
+import builtins, importlib, sys, time
+spent, depth = [0.0], [0]
+def timed(real):
+    def wrapper(*a, **k):
+        if depth[0]:
+            return real(*a, **k)
+        depth[0] += 1
+        t0 = time.perf_counter()
+        try:
+            return real(*a, **k)
+        finally:
+            spent[0] += time.perf_counter() - t0
+            depth[0] -= 1
+    return wrapper
+builtins.__import__ = timed(builtins.__import__)
+importlib.import_module = timed(importlib.import_module)
+import io, contextlib
+with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
+    from pmmkit.cli import main
+    try:
+        status = main(sys.argv[1:])
+    except SystemExit as exc:  # --help
+        status = exc.code or 0
+print(status, spent[0])
+"""
+
+
+def _child_env(tree: Path) -> dict:
+    return {**os.environ, "PYTHONPATH": str(tree)}
+
+
+def import_time(tree: Path, modules: list[str]) -> float:
+    """Seconds a fresh interpreter (pmmkit from ``tree``) spends importing ``modules``."""
+    out = subprocess.run([sys.executable, "-c", _IMPORTS_CHILD, *modules], capture_output=True,
+                         text=True, env=_child_env(tree), check=True, cwd=tree)
+    return float(out.stdout.split()[-1])
+
+
+def run_import_time(tree: Path, argv: list[str], out: Path) -> float:
+    """Seconds every outermost import of one whole run of ``pmmkit ARGV`` took."""
+    argv = [a.replace("{out}", str(out)) for a in argv]
+    res = subprocess.run([sys.executable, "-c", _RUN_CHILD, *argv], capture_output=True,
+                         text=True, env=_child_env(tree), check=True, cwd=tree)
+    status, spent = res.stdout.split()[-2:]
+    if status != "0":
+        raise RuntimeError(f"pmmkit {' '.join(argv)}: exit status {status}")
+    return float(spent)
+
+
+def import_costs(repeat: int, baseline: Path | None, work: Path) -> list[tuple]:
+    """Per path: median import time before work, median of all the run's imports, and with a
+    baseline the same there and the paired ratios (medians)."""
+    trees = [ROOT] + ([baseline] if baseline else [])
+    rows = []
+    for name, (modules, argv) in PATHS.items():
+        pre = {t: [] for t in trees}
+        whole = {t: [] for t in trees}
+        for i in range(repeat):
+            for t in trees:  # in turn: A B A B ...
+                pre[t].append(import_time(t, modules))
+                if argv is not None:
+                    whole[t].append(run_import_time(t, argv,
+                                                    work / f"imp{len(rows)}-{i}-{t.name}"))
+        med = statistics.median
+        row = [name, med(pre[ROOT]), med(whole[ROOT]) if argv else None]
+        if baseline:
+            row += [med(pre[baseline]), med(whole[baseline]) if argv else None,
+                    med(a / b for a, b in zip(pre[ROOT], pre[baseline])),
+                    med(a / b for a, b in zip(whole[ROOT], whole[baseline])) if argv else None]
+        rows.append(tuple(row))
+    return rows
+
+
+def import_lines(rows, repeat: int, baseline: Path | None) -> tuple[list[str], bool]:
+    """The Markdown of the import costs, and whether the target of issue 24 is missed."""
+    def s(x):
+        return "-" if x is None else f"{x:.3f}"
+
+    def r(x):
+        return "-" if x is None else f"{x:.2f}x"
+
+    lines = ["", f"Import cost per command path (median of {repeat} fresh interpreters; "
+             "'before work': the modules the command imports before its first computation; "
+             "'whole run': every import of one run of the command, those at work included)",
+             ""]
+    if baseline:
+        lines += ["| path | before work (s) | whole run (s) | baseline: before work (s) | "
+                  "baseline: whole run (s) | before work: this / baseline | whole run: this "
+                  "/ baseline |", "|---|---:|---:|---:|---:|---:|---:|"]
+    else:
+        lines += ["| path | before work (s) | whole run (s) |", "|---|---:|---:|"]
+    by = {row[0]: row for row in rows}
+    for row in rows:
+        cells = [s(row[1]), s(row[2])]
+        if baseline:
+            cells += [s(row[3]), s(row[4]), r(row[5]), r(row[6])]
+        lines.append(f"| `{row[0]}` | " + " | ".join(cells) + " |")
+    mb = by["import pmmkit.model_building"][1]
+    sm = by["import pmmkit.simulation.manoeuvres, pmmkit.models"][1]
+    missed = any(by[p][1] > IMPORT_TARGET for p in TABLE_PATHS)
+    lines += ["", f"`import pmmkit.model_building` costs {mb / sm:.1f}x `import "
+              f"pmmkit.simulation.manoeuvres, pmmkit.models`"
+              + (f" ({by['import pmmkit.model_building'][3] / by['import pmmkit.simulation.manoeuvres, pmmkit.models'][3]:.1f}x in the baseline)"  # noqa: E501
+                 if baseline else "") + ". Table-based simulate and model before their work: "
+              + ", ".join(f"{by[p][1]:.3f} s" for p in TABLE_PATHS)
+              + f" (target <= {IMPORT_TARGET} s: {'MISSED' if missed else 'met'})."]
+    return lines, missed
+
+
 def heavy_imports() -> list[str]:
     code = ("import sys, pmmkit.cli; pmmkit.cli.build_parser(); "
             f"print(','.join(m for m in {HEAVY!r} if m in sys.modules))")
@@ -59,6 +220,9 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--write", action="store_true", help="write benchmarks/results_startup.md")
+    ap.add_argument("--baseline", type=Path, help="a checkout of older code to compare the "
+                    "import costs with (e.g. the main branch)")
+    ap.add_argument("--imports-only", action="store_true", help="the import costs only")
     args = ap.parse_args(argv)
     work = Path(tempfile.mkdtemp(prefix="pmmkit-startup-"))
     cases = [
@@ -71,10 +235,13 @@ def main(argv=None) -> int:
         ("pmmkit simulate kvlcc2 --maneuver turning (with its plot)",
          ["simulate", "kvlcc2", "--maneuver", "turning", "-q", "--out", str(work / "b")],
          None, 0),
+        ("pmmkit simulate TABLE --base s175 --maneuver turning --no-plots",
+         ["simulate", TABLE, "--base", "s175", "--maneuver", "turning", "--no-plots", "-q",
+          "--out", str(work / "c")], None, 0),
     ]
     rows, failed = [], False
     run_once(["--help"])  # warm the file cache
-    for name, cmd, target, status in cases:
+    for name, cmd, target, status in ([] if args.imports_only else cases):
         best, rss = float("inf"), 0.0
         for _ in range(args.repeat):
             wall, mem, rc = run_once(cmd)
@@ -89,16 +256,21 @@ def main(argv=None) -> int:
     heavy = heavy_imports()
     failed |= bool(heavy)
     lines = [f"Start-up of pmmkit processes (best of {args.repeat}; {platform.python_version()}, "
-             f"{platform.platform(terse=True)}, {os.cpu_count()} cores, load average "
-             f"{os.getloadavg()[0]:.2f})", "",
-             "| process | wall time (s) | peak memory (MB) | target (s) | |",
-             "|---|---:|---:|---:|---|"]
+             f"{platform.platform(terse=True)}, {os.cpu_count()} cores, shared with other jobs: "
+             f"load average {os.getloadavg()[0]:.2f})", ""]
+    if rows:
+        lines += ["| process | wall time (s) | peak memory (MB) | target (s) | |",
+                  "|---|---:|---:|---:|---|"]
     for name, best, rss, target, ok in rows:
         lines.append(f"| `{name}` | {best:.3f} | {rss:.0f} | "
                      f"{'-' if target is None else f'{target:.2f}'} | "
                      f"{'ok' if ok else 'MISSED'} |")
     lines += ["", "Heavy modules imported by `import pmmkit.cli`: "
               + (", ".join(heavy) if heavy else "none")]
+    imp, missed = import_lines(import_costs(args.repeat, args.baseline, work), args.repeat,
+                               args.baseline)
+    lines += imp
+    failed |= missed
     text = "\n".join(lines) + "\n"
     print(text)
     if args.write:

@@ -44,7 +44,6 @@ from pmmkit.campaign.setup_table import Setup, parse_setup
 from pmmkit.campaign.uncertainty_table import Uncertainty, parse_uncertainty
 from pmmkit.constants import STEADY_MAX_ORDER, STEADY_MAX_SPEED_ORDER
 from pmmkit.errors import InputError, PmmkitWarning
-from pmmkit.io import load_record
 from pmmkit.io.workbook import is_workbook
 from pmmkit.io.foamcoeffs import check_reference
 from pmmkit.io.spec import normalise_channels
@@ -240,6 +239,10 @@ class Run:
 
     def load(self) -> ForceRecord:
         """Read the run's record with its loader options (frame and moment point attached)."""
+        # deferred: the readers of every layout (~30 ms of imports); a campaign read for its
+        # ship and condition (a derivative table's) loads no record
+        from pmmkit.io import load_record
+
         path = list(self.files) if len(self.files) > 1 else self.file
         return load_record(path, frame=self.frame,
                            moment_point=self.moment_point or (0.0, 0.0, 0.0), **self.loader)

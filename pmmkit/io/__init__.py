@@ -10,8 +10,24 @@ and restart merging are in :mod:`~pmmkit.io.assemble`, the sum of several patche
 :mod:`~pmmkit.io.parts`.
 """
 
-from pmmkit.io.detect import LAYOUTS, detect_layout
-from pmmkit.io.load import load_record
-from pmmkit.io.spec import ChannelSpec, QUANTITIES
+import importlib
+
+#: Name -> the module of the package that defines it, loaded when the name is first used: a
+#: module that needs one reader's helper (``pmmkit.io.workbook``, ``pmmkit.io.spec``) does not
+#: load every layout's reader.
+_EXPORTS = {"LAYOUTS": "detect", "detect_layout": "detect", "load_record": "load",
+            "ChannelSpec": "spec", "QUANTITIES": "spec"}
 
 __all__ = ["load_record", "ChannelSpec", "detect_layout", "LAYOUTS", "QUANTITIES"]
+
+
+def __getattr__(name):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

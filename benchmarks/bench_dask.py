@@ -94,14 +94,25 @@ def child(kind: str, B: int, repeat: int) -> dict:
         # warm the workers (imports, first allocations)
         simulate_batch(take_members(mc, 0, 200), "turning", rudder_deg=35.0,
                        **({**kw, "chunk_size": 100} if "executor" in kw else kw))
-        walls = []
+        # CPU seconds of the processes that run the chunks (the workers' for Dask, this
+        # process' in-process; not known for the pool): less moved by the other jobs of a
+        # shared machine than the wall time
+        if kind in ("inprocess", "pool"):
+            def cpu():
+                return time.process_time()
+        else:
+            def cpu():
+                return sum(client.run(time.process_time).values())
+        walls, cpus = [], []
         for _ in range(repeat):
-            t0 = time.perf_counter()
+            c0, t0 = cpu(), time.perf_counter()
             ind = simulate_batch(mc, "turning", rudder_deg=35.0, **kw)
             walls.append(time.perf_counter() - t0)
+            cpus.append(cpu() - c0)
     # a digest of the indices: every variant must give the same numbers
     digest = float(np.nansum(ind["tactical_diameter_L"]) + np.nansum(ind["advance_L"]))
-    return {"wall": statistics.median(walls), "start": start, "digest": digest}
+    return {"wall": statistics.median(walls), "start": start, "digest": digest,
+            "cpu": None if kind == "pool" else statistics.median(cpus)}
 
 
 def run_variant(name: str, B: int, repeat: int) -> dict:
@@ -150,17 +161,24 @@ def main(argv=None) -> int:
              f"same round, median of the rounds (paired). Python {platform.python_version()}, "
              f"{platform.platform(terse=True)}, {os.cpu_count()} cores, shared with other "
              f"jobs (load average {os.getloadavg()[0]:.2f} at the end).", "",
-             "| variant | batch (s), median | circles/s | ratio to in-process | cluster "
-             "start (s) |",
-             "|---|---:|---:|---:|---:|"]
+             "| variant | batch (s), median | circles/s | wall: ratio to in-process | CPU of "
+             "the chunks (s) | CPU: ratio to in-process | cluster start (s) |",
+             "|---|---:|---:|---:|---:|---:|---:|"]
+    cbase = [x["cpu"] for x in res["in-process"]]
     for n in names:
         walls = [x["wall"] for x in res[n]]
         ratios = [w / b for w, b in zip(walls, base)]
         med = statistics.median(walls)
         start = statistics.median(x["start"] for x in res[n])
+        if res[n][0]["cpu"] is None:
+            cpu_cells = "- | -"
+        else:
+            cr = [x["cpu"] / b for x, b in zip(res[n], cbase)]
+            cpu_cells = (f"{statistics.median(x['cpu'] for x in res[n]):.2f} | "
+                         f"{statistics.median(cr):.2f}x")
         lines.append(f"| {n} | {med:.2f} | {args.runs / med:,.0f} | "
                      f"{statistics.median(ratios):.2f}x (range {min(ratios):.2f}-"
-                     f"{max(ratios):.2f}) | {start:.2f} |")
+                     f"{max(ratios):.2f}) | {cpu_cells} | {start:.2f} |")
     ours = statistics.median(x["wall"] / b for x, b in zip(res["pmmkit local_cluster"], base))
     lines += ["", f"pmmkit's cluster: {ours:.2f}x the in-process time (target <= {TARGET}x: "
               f"{'met' if ours <= TARGET else 'MISSED'}). Every variant gave the same indices: "

@@ -90,27 +90,28 @@ IMPORT_TARGET = 0.3
 # A child that times the imports of a module list (s).
 _IMPORTS_CHILD = """
 import importlib, sys, time
-t0 = time.perf_counter()
+t0, c0 = time.perf_counter(), time.process_time()
 for m in sys.argv[1:]:
     importlib.import_module(m)
-print(time.perf_counter() - t0)
+print(time.perf_counter() - t0, time.process_time() - c0)
 """
 
 # A child that runs a command and times every outermost import of the run (s): the import
 # statements (builtins.__import__) and importlib.import_module, nested ones inside the outer.
 _RUN_CHILD = """
 import builtins, importlib, sys, time
-spent, depth = [0.0], [0]
+spent, cpu, depth = [0.0], [0.0], [0]
 def timed(real):
     def wrapper(*a, **k):
         if depth[0]:
             return real(*a, **k)
         depth[0] += 1
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         try:
             return real(*a, **k)
         finally:
             spent[0] += time.perf_counter() - t0
+            cpu[0] += time.process_time() - c0
             depth[0] -= 1
     return wrapper
 builtins.__import__ = timed(builtins.__import__)
@@ -122,7 +123,7 @@ with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.St
         status = main(sys.argv[1:])
     except SystemExit as exc:  # --help
         status = exc.code or 0
-print(status, spent[0])
+print(status, spent[0], cpu[0])
 """
 
 
@@ -130,50 +131,56 @@ def _child_env(tree: Path) -> dict:
     return {**os.environ, "PYTHONPATH": str(tree)}
 
 
-def import_time(tree: Path, modules: list[str]) -> float:
-    """Seconds a fresh interpreter (pmmkit from ``tree``) spends importing ``modules``."""
+def import_time(tree: Path, modules: list[str]) -> tuple[float, float]:
+    """Wall and CPU seconds a fresh interpreter (pmmkit from ``tree``) spends importing
+    ``modules``."""
     out = subprocess.run([sys.executable, "-c", _IMPORTS_CHILD, *modules], capture_output=True,
                          text=True, env=_child_env(tree), check=True, cwd=tree)
-    return float(out.stdout.split()[-1])
+    wall, cpu = out.stdout.split()[-2:]
+    return float(wall), float(cpu)
 
 
-def run_import_time(tree: Path, argv: list[str], out: Path) -> float:
-    """Seconds every outermost import of one whole run of ``pmmkit ARGV`` took."""
+def run_import_time(tree: Path, argv: list[str], out: Path) -> tuple[float, float]:
+    """Wall and CPU seconds every outermost import of one whole run of ``pmmkit ARGV``
+    took."""
     argv = [a.replace("{out}", str(out)) for a in argv]
     res = subprocess.run([sys.executable, "-c", _RUN_CHILD, *argv], capture_output=True,
                          text=True, env=_child_env(tree), check=True, cwd=tree)
-    status, spent = res.stdout.split()[-2:]
+    status, spent, cpu = res.stdout.split()[-3:]
     if status != "0":
         raise RuntimeError(f"pmmkit {' '.join(argv)}: exit status {status}")
-    return float(spent)
+    return float(spent), float(cpu)
 
 
-def import_costs(repeat: int, baseline: Path | None, work: Path) -> list[tuple]:
-    """Per path: median import time before work, median of all the run's imports, and with a
-    baseline the same there and the paired ratios (medians)."""
+def import_costs(repeat: int, baseline: Path | None, work: Path) -> dict:
+    """Per path and tree: the (wall, CPU) seconds of the imports before work and of every
+    import of a whole run (None for a path with no command), ``repeat`` of each, measured in
+    turn with the baseline (A B A B ...)."""
     trees = [ROOT] + ([baseline] if baseline else [])
-    rows = []
-    for name, (modules, argv) in PATHS.items():
+    out = {}
+    for k, (name, (modules, argv)) in enumerate(PATHS.items()):
         pre = {t: [] for t in trees}
         whole = {t: [] for t in trees}
         for i in range(repeat):
-            for t in trees:  # in turn: A B A B ...
+            for t in trees:
                 pre[t].append(import_time(t, modules))
                 if argv is not None:
-                    whole[t].append(run_import_time(t, argv,
-                                                    work / f"imp{len(rows)}-{i}-{t.name}"))
-        med = statistics.median
-        row = [name, med(pre[ROOT]), med(whole[ROOT]) if argv else None]
-        if baseline:
-            row += [med(pre[baseline]), med(whole[baseline]) if argv else None,
-                    med(a / b for a, b in zip(pre[ROOT], pre[baseline])),
-                    med(a / b for a, b in zip(whole[ROOT], whole[baseline])) if argv else None]
-        rows.append(tuple(row))
-    return rows
+                    whole[t].append(run_import_time(t, argv, work / f"imp{k}-{i}-{t.name}"))
+        out[name] = {t: (pre[t], whole[t] or None) for t in trees}
+    return out
 
 
-def import_lines(rows, repeat: int, baseline: Path | None) -> tuple[list[str], bool]:
-    """The Markdown of the import costs, and whether the target of issue 24 is missed."""
+def import_lines(costs: dict, repeat: int, baseline: Path | None) -> tuple[list[str], bool]:
+    """The Markdown of the import costs, and whether the target of issue 24 is missed (judged
+    on the CPU time: on a shared machine the wall time also holds the waits for a core)."""
+    med = statistics.median
+
+    def m(xs, j):  # median of the wall (j = 0) or CPU (j = 1) seconds
+        return None if xs is None else med(x[j] for x in xs)
+
+    def paired(a, b, j):  # median of the pairs' ratios
+        return None if a is None else med(x[j] / y[j] for x, y in zip(a, b))
+
     def s(x):
         return "-" if x is None else f"{x:.3f}"
 
@@ -182,30 +189,37 @@ def import_lines(rows, repeat: int, baseline: Path | None) -> tuple[list[str], b
 
     lines = ["", f"Import cost per command path (median of {repeat} fresh interpreters; "
              "'before work': the modules the command imports before its first computation; "
-             "'whole run': every import of one run of the command, those at work included)",
-             ""]
+             "'whole run': every import of one run of the command, those at work included; "
+             "CPU and wall seconds of the importing process; ratios: this tree over the "
+             "baseline, median of the pairs)", ""]
+    head = "| path | before work, CPU (s) | before work, wall (s) | whole run, CPU (s) |"
+    rule = "|---|---:|---:|---:|"
     if baseline:
-        lines += ["| path | before work (s) | whole run (s) | baseline: before work (s) | "
-                  "baseline: whole run (s) | before work: this / baseline | whole run: this "
-                  "/ baseline |", "|---|---:|---:|---:|---:|---:|---:|"]
-    else:
-        lines += ["| path | before work (s) | whole run (s) |", "|---|---:|---:|"]
-    by = {row[0]: row for row in rows}
-    for row in rows:
-        cells = [s(row[1]), s(row[2])]
+        head += (" baseline: before work, CPU (s) | baseline: whole run, CPU (s) | before work:"
+                 " this / baseline, CPU | (wall) | whole run: this / baseline, CPU |")
+        rule += "---:|---:|---:|---:|---:|"
+    lines += [head, rule]
+    for name, by_tree in costs.items():
+        pre, whole = by_tree[ROOT]
+        cells = [s(m(pre, 1)), s(m(pre, 0)), s(m(whole, 1))]
         if baseline:
-            cells += [s(row[3]), s(row[4]), r(row[5]), r(row[6])]
-        lines.append(f"| `{row[0]}` | " + " | ".join(cells) + " |")
-    mb = by["import pmmkit.model_building"][1]
-    sm = by["import pmmkit.simulation.manoeuvres, pmmkit.models"][1]
-    missed = any(by[p][1] > IMPORT_TARGET for p in TABLE_PATHS)
-    lines += ["", f"`import pmmkit.model_building` costs {mb / sm:.1f}x `import "
-              f"pmmkit.simulation.manoeuvres, pmmkit.models`"
-              + (f" ({by['import pmmkit.model_building'][3] / by['import pmmkit.simulation.manoeuvres, pmmkit.models'][3]:.1f}x in the baseline)"  # noqa: E501
-                 if baseline else "") + ". Table-based simulate and model before their work: "
-              + ", ".join(f"{by[p][1]:.3f} s" for p in TABLE_PATHS)
-              + f" (target <= {IMPORT_TARGET} s: {'MISSED' if missed else 'met'})."]
-    return lines, missed
+            bpre, bwhole = by_tree[baseline]
+            cells += [s(m(bpre, 1)), s(m(bwhole, 1)), r(paired(pre, bpre, 1)),
+                      r(paired(pre, bpre, 0)), r(paired(whole, bwhole, 1))]
+        lines.append(f"| `{name}` | " + " | ".join(cells) + " |")
+
+    def cpu(name, tree=ROOT):
+        return m(costs[name][tree][0], 1)
+
+    mb, sm = "import pmmkit.model_building", "import pmmkit.simulation.manoeuvres, pmmkit.models"
+    missed = any(cpu(p) > IMPORT_TARGET for p in TABLE_PATHS)
+    text = (f"`{mb}` costs {cpu(mb) / cpu(sm):.1f}x `{sm}` (CPU)")
+    if baseline:
+        text += f" ({cpu(mb, baseline) / cpu(sm, baseline):.1f}x in the baseline)"
+    text += (". Table-based simulate and model before their work: "
+             + ", ".join(f"{cpu(p):.3f} s" for p in TABLE_PATHS)
+             + f" of CPU (target <= {IMPORT_TARGET} s: {'MISSED' if missed else 'met'}).")
+    return lines + ["", text], missed
 
 
 def heavy_imports() -> list[str]:

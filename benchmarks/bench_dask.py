@@ -180,9 +180,13 @@ def main(argv=None) -> int:
                      f"{statistics.median(ratios):.2f}x (range {min(ratios):.2f}-"
                      f"{max(ratios):.2f}) | {cpu_cells} | {start:.2f} |")
     ours = statistics.median(x["wall"] / b for x, b in zip(res["pmmkit local_cluster"], base))
+    pool = statistics.median(x["wall"] / y["wall"] for x, y in
+                             zip(res["pmmkit local_cluster"], res["ProcessPoolExecutor(2)"]))
     lines += ["", f"pmmkit's cluster: {ours:.2f}x the in-process time (target <= {TARGET}x: "
-              f"{'met' if ours <= TARGET else 'MISSED'}). Every variant gave the same indices: "
-              f"{len(digests) == 1}.", "",
+              f"{'met' if ours <= TARGET else 'MISSED'}), {pool:.2f}x the time of two plain "
+              "processes (ProcessPoolExecutor(2), paired by round): a 2-core machine gains from "
+              "two workers only when its second core is free. Every variant gave the same "
+              f"indices: {len(digests) == 1}.", "",
               "Dask's nanny starts its workers with MALLOC_TRIM_THRESHOLD_=65536 "
               "(distributed.nanny.pre-spawn-environ); pmmkit's local_cluster starts them without "
               "it (pmmkit.simulation.cluster, docs/simulation_speed.md). The cluster start is "

@@ -127,8 +127,8 @@ class UncertaintyBudget:
             The table's estimates by covariance key (u_A = its standard error, nu_A its
             degrees of freedom).
         """
-        # deferred: scipy.stats costs ~0.3 s to import, and a table read for a model or a
-        # simulation never combines a budget
+        # deferred: scipy.stats costs ~0.3 s to import; a table read back for a model or a
+        # simulation states no budget (tests/test_import_cost.py)
         from scipy import stats
 
         ub = self.u_b

@@ -1,5 +1,6 @@
 """Batches on Dask distributed (``pip install "pmmkit[dask]"``): a LocalCluster of two worker
-processes gives the indices of the in-process batch, to the last bit."""
+processes gives the indices of the in-process batch, to the last bit; pmmkit's clusters
+(pmmkit.simulation.cluster) start their workers without Dask's MALLOC_TRIM_THRESHOLD_."""
 
 import numpy as np
 import pytest
@@ -19,8 +20,12 @@ def test_a_batch_on_a_local_dask_cluster_equals_the_in_process_batch(kvlcc2):
     kw = dict(rudder_deg=35.0, side=np.where(rng.random(B) < 0.5, "starboard", "port"),
               chunk_size=4)
     here = simulate_batch(mc, "turning", **kw)
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None) as cluster, \
+    from pmmkit.simulation.cluster import local_cluster
+
+    # pmmkit's cluster (a LocalCluster of two worker processes): one with Dask's default
+    # configuration would also leave MALLOC_TRIM_THRESHOLD_ in this process's environment,
+    # for every process the later tests start
+    with local_cluster(n_workers=2, threads_per_worker=1) as cluster, \
             distributed.Client(cluster) as client:
         with distributed.get_task_stream(client) as stream:
             there = simulate_batch(mc, "turning", executor=client.get_executor(), **kw)

@@ -275,6 +275,28 @@ class Prepared:
                 t(self.i22, idx) * FY + t(self.i23, idx) * FN,
                 t(self.i32, idx) * FY + t(self.i33, idx) * FN)
 
+    def accelerations_into(self, out, u, v, r, delta, idx=None, psi=None) -> None:
+        """:meth:`accelerations` written into ``out[0:3]`` (``out``: an array (>= 3, k)):
+        the same products and sums, without a new array for each (the integrator's stage
+        rates)."""
+        FX, FY, FN = self.forces(u, v, r, delta, idx)
+        if self.psi_forces is not None:
+            if psi is None:
+                raise InputError("this model has heading-dependent forces: give psi")
+            EX, EY, EN = self.psi_forces(psi, idx, u, v)
+            FX, FY, FN = FX + EX, FY + EY, FN + EN
+        if idx is None:
+            i11, i22, i23, i32, i33 = self.i11, self.i22, self.i23, self.i32, self.i33
+        else:
+            t = self._take
+            i11, i22, i23, i32, i33 = (t(a, idx) for a in (self.i11, self.i22, self.i23,
+                                                            self.i32, self.i33))
+        np.multiply(FX, i11, out=out[0])
+        np.multiply(i22, FY, out=out[1])
+        out[1] += i23 * FN
+        np.multiply(i32, FY, out=out[2])
+        out[2] += i33 * FN
+
 
 class ManoeuvringModel(ABC):
     """Base class of the 3-DOF models (MMG, Abkowitz, linear, Nomoto).

@@ -233,10 +233,7 @@ class MMGModel(ManoeuvringModel):
         const = (s.L, s.T, s.rho, s.xG, m)
         hull = self.hull
 
-        def forces(u, v, r, delta, idx=None):
-            g = P if idx is None else {k: (a if np.ndim(a) == 0 else a[idx]) for k, a in P.items()}
-            return _mmg_forces(ARRAY_MATH, u, v, r, delta, g,
-                               lambda vp, rp: hull.evaluate((vp, rp), idx), const)
+        forces = _batch_forces(P, hull, const)
 
         def scalar_forces(i):
             g = {k: float(a if np.ndim(a) == 0 else a[i]) for k, a in P.items()}
@@ -351,6 +348,129 @@ def _mmg_forces(xp, u, v, r, delta, g, hull, const):
     return (Xh + Xp + Xr + (m + g["my_dim"]) * v * r + xG * m * r * r,
             Yh + Yr - (m + g["mx_dim"]) * u * r,
             Nh + Nr - xG * m * u * r)
+
+
+def _batch_forces(P, hull, const):
+    """``forces(u, v, r, delta, idx)`` of a batch: :func:`_mmg_forces` on arrays, with every
+    product of parameters alone computed once here.
+
+    A batch of ten ships costs as many numpy calls as one of thousands: each call of
+    :func:`_mmg_forces` spends most of a small batch's time on operations between
+    parameters (0-d arrays), dictionary look-ups and temporaries. Here the parameter
+    products that lead each expression are precomputed (floats when shared, arrays when
+    they differ per member), the rest runs in place, and every array operation is the one
+    of :func:`_mmg_components` in the same order, so the numbers are the same to the bit
+    (tests/test_simulation_batches.py)."""
+    L, d, rho, xG, m = const
+    g = P
+    # the leading parameter products of each expression, as _mmg_components writes them
+    K = {"xP": g["xP"], "lR": g["lR"], "C1n": -g["C1"], "C2p": g["C2_plus"] - 1,
+         "C2m": g["C2_minus"] - 1, "wP": 1 - g["wP0"], "nD": g["n"] * g["DP"],
+         "k0": g["k0"], "k1": g["k1"], "k2": g["k2"], "kappa": g["kappa"], "eta": g["eta"],
+         "eps": g["epsilon"], "cT": rho * g["n"] * g["n"] * g["DP"] ** 4,
+         "gm": g["gammaR_minus"], "gp": g["gammaR_plus"], "cF": 0.5 * rho * g["AR"],
+         "fa": g["f_alpha"], "R0": g["R0"], "tP": 1 - g["tP"], "tR": -(1 - g["tR"]),
+         "aH": -(1 + g["aH"]), "xR": -(g["xR"] + g["aH"] * g["xH"]) * L,
+         "my": m + g["my_dim"], "mx": m + g["mx_dim"]}
+    K = {k: float(a) if np.ndim(a) == 0 else np.asarray(a, dtype=float) for k, a in K.items()}
+    per_member = [k for k, a in K.items() if np.ndim(a)]
+    q0, xGm, pi = 0.5 * rho * L * d, xG * m, np.pi
+    sqrt, where = np.sqrt, np.where
+
+    def forces(u, v, r, delta, idx=None):
+        c = K
+        if idx is not None and per_member:
+            c = dict(K)
+            for k in per_member:
+                c[k] = K[k][idx]
+        U2 = u * u
+        U2 += v * v
+        U = sqrt(U2)
+        vp = v / U
+        rp = r * L
+        rp /= U
+        beta = np.arctan2(-v, u)
+        Xh, Yh, Nh = hull.evaluate((vp, rp), idx)
+        # propeller: wake in manoeuvring motion, K_T, thrust
+        betaP = c["xP"] * rp
+        np.subtract(beta, betaP, out=betaP)
+        w = np.abs(betaP)
+        w *= c["C1n"]
+        np.exp(w, out=w)
+        np.subtract(1, w, out=w)
+        w *= where(betaP > 0, c["C2p"], c["C2m"])
+        w += 1
+        w *= c["wP"]  # 1 - w_P
+        J = u * w
+        J /= c["nD"]
+        KT = c["k2"] * J
+        KT += c["k1"]
+        KT *= J
+        KT += c["k0"]
+        # rudder inflow
+        race = 8 * KT
+        piJ = pi * J
+        piJ *= J
+        race /= piJ
+        race += 1
+        sqrt(race, out=race)
+        race -= 1
+        race *= c["kappa"]
+        race += 1
+        s = c["eta"] * race
+        s *= race
+        s += 1
+        s -= c["eta"]
+        sqrt(s, out=s)
+        uR = c["eps"] * u
+        uR *= w
+        uR *= s
+        betaR = c["lR"] * rp
+        np.subtract(beta, betaR, out=betaR)
+        vR = U * where(betaR < 0, c["gm"], c["gp"])
+        vR *= betaR
+        alpha = np.arctan2(vR, uR)
+        np.subtract(delta, alpha, out=alpha)
+        FN = uR * uR
+        vR *= vR
+        FN += vR
+        FN *= c["cF"]
+        FN *= c["fa"]
+        FN *= np.sin(alpha)
+        cd = np.cos(delta)
+        q = q0 * U2
+        # the parts summed as _mmg_forces sums them
+        FX = Xh - c["R0"]
+        FX *= q
+        KT *= c["cT"]
+        KT *= c["tP"]  # (1 - t_P) T
+        FX += KT
+        X_R = c["tR"] * FN
+        X_R *= np.sin(delta)
+        FX += X_R
+        a = c["my"] * v
+        a *= r
+        FX += a
+        a = xGm * r
+        a *= r
+        FX += a
+        FY = q * Yh
+        a = c["aH"] * FN
+        a *= cd
+        FY += a
+        a = c["mx"] * u
+        a *= r
+        FY -= a
+        q *= L
+        q *= Nh
+        a = c["xR"] * FN
+        a *= cd
+        q += a
+        a = xGm * u
+        a *= r
+        q -= a
+        return FX, FY, q
+    return forces
 
 
 def _plain(v):

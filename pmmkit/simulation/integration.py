@@ -300,12 +300,20 @@ class Trajectory:
 
 # -- RK4 engine ------------------------------------------------------------------------------
 class _Engine:
-    """Fixed-step RK4 over a batch with an exact rate-limited rudder and split steps."""
+    """Fixed-step RK4 over a batch with an exact rate-limited rudder and split steps.
+
+    Small batches pay per numpy call, not per member, so each step makes as few calls as it
+    can: the rudder angle of the three stage times in one evaluation, each stage's rates
+    written into one (6, k) array (:meth:`Prepared.accelerations_into`), a step without a
+    rudder kink tested on floats. The arithmetic is the plain RK4 of the reference engine
+    (tests/_reference_sim.py), operation for operation.
+    """
 
     def __init__(self, prep: Prepared, rudder: Rudder):
         self.prep = prep
         self.rudder = rudder
         self._scalar: dict[int, object] = {}
+        self._one = prep.scalar_forces is not None
 
     def _rhs1(self, y, t, i):
         """Right-hand side of one member on Python floats (no array overheads)."""
@@ -322,38 +330,59 @@ class _Engine:
         c, s = math.cos(psi), math.sin(psi)
         return np.array([[ud], [vd], [rdd], [u * c - v * s], [u * s + v * c], [r]])
 
-    def rhs(self, y, t, idx):
-        if y.shape[1] == 1 and self.prep.scalar_forces is not None:
+    def rhs(self, y, t, idx, delta=None):
+        """The rates (6, k) of the states ``y`` (6, k) of members ``idx`` at time(s) ``t``;
+        ``delta``: their rudder angle at ``t`` when the caller has it."""
+        if y.shape[1] == 1 and self._one:
             return self._rhs1(y, t, 0 if idx is None else int(np.asarray(idx).reshape(-1)[0]))
         u, v, r, psi = y[0], y[1], y[2], y[5]
-        d = self.rudder.angle(t, idx)
-        ud, vd, rd = self.prep.accelerations(u, v, r, d, idx, psi=psi)
+        d = self.rudder.angle(t, idx) if delta is None else delta
+        out = np.empty_like(y)
+        self.prep.accelerations_into(out, u, v, r, d, idx, psi=psi)
         c, s = np.cos(psi), np.sin(psi)
-        return np.stack((ud, vd, rd, u * c - v * s, u * s + v * c, r))
+        # u c - v s, u s + v c as the reference writes them
+        np.multiply(u, c, out=out[3])
+        out[3] -= v * s
+        np.multiply(u, s, out=out[4])
+        out[4] += v * c
+        out[5] = r
+        return out
 
     def rk4(self, y, t0, h, idx):
-        k1 = self.rhs(y, t0, idx)
-        k2 = self.rhs(y + (0.5 * h) * k1, t0 + 0.5 * h, idx)
-        k3 = self.rhs(y + (0.5 * h) * k2, t0 + 0.5 * h, idx)
-        k4 = self.rhs(y + h * k3, t0 + h, idx)
+        hh = 0.5 * h
+        if y.shape[1] == 1 and self._one:
+            d1 = d2 = d4 = None
+        else:
+            # the rudder at t0, t0 + h/2 (stages 2 and 3) and t0 + h in one evaluation
+            times = (np.array([[t0], [t0 + hh], [t0 + h]]) if np.ndim(t0) == 0
+                     and np.ndim(h) == 0 else np.stack(np.broadcast_arrays(t0, t0 + hh, t0 + h)))
+            d1, d2, d4 = self.rudder.angle(times, idx)
+        k1 = self.rhs(y, t0, idx, d1)
+        k2 = self.rhs(y + hh * k1, t0 + hh, idx, d2)
+        k3 = self.rhs(y + hh * k2, t0 + hh, idx, d2)
+        k4 = self.rhs(y + h * k3, t0 + h, idx, d4)
         return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
 
     def advance(self, y, t0, t1, idx=None):
         """Advance members ``idx`` from ``t0`` to ``t1`` (arrays or scalars); split at kinks."""
         k = y.shape[1]
-        common = np.ndim(t0) == 0 and np.ndim(t1) == 0
-        if common:
+        tk = self.rudder.kink(idx)
+        if np.ndim(t0) == 0 and np.ndim(t1) == 0:
+            # one step for every member: the kink test on floats, and scalar times, so the
+            # stage products are an array times a float (the same numbers, fewer and cheaper
+            # operations)
             t0, t1 = float(t0), float(t1)
+            tol = 1e-9 * max(abs(t1 - t0), 1e-12)
+            split = (tk > t0 + tol) & (tk < t1 - tol)
+            if not split.any():
+                return self.rk4(y, t0, t1 - t0, idx)
         t0a = np.broadcast_to(np.asarray(t0, dtype=float), (k,))
         t1a = np.broadcast_to(np.asarray(t1, dtype=float), (k,))
         h = t1a - t0a
-        tk = self.rudder.kink(idx)
         tol = 1e-9 * np.maximum(np.abs(h), 1e-12)
         split = (tk > t0a + tol) & (tk < t1a - tol)
         if not split.any():
-            # one step for every member: scalar times, so the stage products are an array
-            # times a float (the same numbers, fewer and cheaper operations)
-            return self.rk4(y, t0, t1 - t0, idx) if common else self.rk4(y, t0a, h, idx)
+            return self.rk4(y, t0a, h, idx)
         t0, t1 = t0a, t1a
         out = np.empty_like(y)
         keep = ~split

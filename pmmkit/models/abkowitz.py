@@ -280,11 +280,42 @@ class AbkowitzModel(ManoeuvringModel):
         def take(a, idx):
             return a if idx is None or np.ndim(a) == 0 else a[idx]
 
+        qX, rigid = const[0], const[4]
+        scale = np.array([[qX], [qX], [qX * L]])  # (qX, qX, qX L) U^2
+        coriolis = np.array([[-m], [-(m * xG)]])  # Y, N: - m u r, - m xG u r
+
+        def stacked(u, v, r, delta, idx=None):
+            # _abkowitz_forces on arrays as one (3, k) array, operation for operation (a - b
+            # as a + (-b), products commuted): a small batch pays per numpy call
+            if carriage:
+                U = take(Uc, idx)
+            else:
+                U = u * u
+                U += v * v
+                np.sqrt(U, out=U)
+            du = u - take(U0, idx)
+            du /= U
+            rp = r * L
+            rp /= U
+            F = poly.evaluate_rows((du, v / U, rp, delta), idx)
+            F *= scale * (U * U)
+            F[0] += take(thrust, idx)
+            if rigid:
+                a = v * r
+                b = xG * r
+                b *= r
+                a += b
+                a *= m
+                F[0] += a
+                c = coriolis * u
+                c *= r
+                F[1:] += c
+            return F
+
         def forces(u, v, r, delta, idx=None):
-            U = take(Uc, idx) if carriage else np.sqrt(u * u + v * v)
-            du = (u - take(U0, idx)) / U
-            poly_x = poly.evaluate((du, v / U, r * L / U, delta), idx)
-            return _abkowitz_forces(u, v, r, U, poly_x, take(thrust, idx), const)
+            F = stacked(u, v, r, delta, idx)
+            return F[0], F[1], F[2]
+        forces.stacked = stacked
 
         def scalar_forces(i):
             f = poly.scalar(i)

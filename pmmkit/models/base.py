@@ -277,25 +277,38 @@ class Prepared:
 
     def accelerations_into(self, out, u, v, r, delta, idx=None, psi=None) -> None:
         """:meth:`accelerations` written into ``out[0:3]`` (``out``: an array (>= 3, k)):
-        the same products and sums, without a new array for each (the integrator's stage
-        rates)."""
-        FX, FY, FN = self.forces(u, v, r, delta, idx)
-        if self.psi_forces is not None:
-            if psi is None:
-                raise InputError("this model has heading-dependent forces: give psi")
-            EX, EY, EN = self.psi_forces(psi, idx, u, v)
-            FX, FY, FN = FX + EX, FY + EY, FN + EN
+        the same products and sums, for the integrator's stage rates. A force function
+        with a ``stacked`` attribute (the same forces as one new (3, k) array, e.g. the MMG
+        batch forces) has its rows scaled in place; the inverse mass matrix enters as 0-d
+        arrays (a Python number as operand costs a small array's operation ~60 % more)."""
         if idx is None:
-            i11, i22, i23, i32, i33 = self.i11, self.i22, self.i23, self.i32, self.i33
+            i11, i22, i23, i32, i33 = self._inverse()
         else:
-            t = self._take
-            i11, i22, i23, i32, i33 = (t(a, idx) for a in (self.i11, self.i22, self.i23,
-                                                            self.i32, self.i33))
+            i11, i22, i23, i32, i33 = (a if a.ndim == 0 else a[idx] for a in self._inverse())
+        stacked = getattr(self.forces, "stacked", None)
+        if stacked is not None and self.psi_forces is None:
+            FX, FY, FN = stacked(u, v, r, delta, idx)
+        else:
+            FX, FY, FN = self.forces(u, v, r, delta, idx)
+            if self.psi_forces is not None:
+                if psi is None:
+                    raise InputError("this model has heading-dependent forces: give psi")
+                EX, EY, EN = self.psi_forces(psi, idx, u, v)
+                FX, FY, FN = FX + EX, FY + EY, FN + EN
         np.multiply(FX, i11, out=out[0])
         np.multiply(i22, FY, out=out[1])
         out[1] += i23 * FN
         np.multiply(i32, FY, out=out[2])
         out[2] += i33 * FN
+
+    def _inverse(self):
+        """(i11, i22, i23, i32, i33) as 0-d or (n_members,) float arrays, made once."""
+        inv = self.__dict__.get("_inverse_cache")
+        if inv is None:
+            inv = self.__dict__["_inverse_cache"] = tuple(
+                np.array(a, dtype=float) for a in (self.i11, self.i22, self.i23, self.i32,
+                                                   self.i33))
+        return inv
 
 
 class ManoeuvringModel(ABC):

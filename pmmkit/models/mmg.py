@@ -350,17 +350,25 @@ def _mmg_forces(xp, u, v, r, delta, g, hull, const):
             Nh + Nr - xG * m * u * r)
 
 
+#: Numbers of the MMG expressions as 0-d arrays: an operation between a small array and a
+#: Python number costs numpy a conversion (~60 % more than between arrays).
+_ONE, _EIGHT, _PI = np.array(1.0), np.array(8.0), np.array(np.pi)
+
+
 def _batch_forces(P, hull, const):
     """``forces(u, v, r, delta, idx)`` of a batch: :func:`_mmg_forces` on arrays, with every
-    product of parameters alone computed once here.
+    product of parameters alone computed once here; ``forces.stacked`` gives the same as
+    one (3, k) array (:meth:`pmmkit.models.base.Prepared.accelerations_into` uses it).
 
-    A batch of ten ships costs as many numpy calls as one of thousands: each call of
-    :func:`_mmg_forces` spends most of a small batch's time on operations between
-    parameters (0-d arrays), dictionary look-ups and temporaries. Here the parameter
-    products that lead each expression are precomputed (floats when shared, arrays when
-    they differ per member), the rest runs in place, and every array operation is the one
-    of :func:`_mmg_components` in the same order, so the numbers are the same to the bit
-    (tests/test_simulation_batches.py)."""
+    A batch of ten ships costs nearly as many microseconds as one of a thousand: each numpy
+    call costs ~0.2 us before it touches an element, more with a Python number as operand
+    or a shape to broadcast. :func:`_mmg_forces` spends most of a small batch's time on
+    operations between parameters (0-d arrays), dictionary look-ups and temporaries. Here
+    the parameter products that lead each expression are computed once (0-d arrays when
+    shared, arrays when they differ per member), every operation is between arrays of one
+    shape or with a 0-d array, and the temporaries are reused. Every element sees the
+    operations of :func:`_mmg_components` in the same order (a - b as a + (-b), products
+    commuted), so the numbers are the same to the bit (tests/test_simulation_batches.py)."""
     L, d, rho, xG, m = const
     g = P
     # the leading parameter products of each expression, as _mmg_components writes them
@@ -371,13 +379,13 @@ def _batch_forces(P, hull, const):
          "gm": g["gammaR_minus"], "gp": g["gammaR_plus"], "cF": 0.5 * rho * g["AR"],
          "fa": g["f_alpha"], "R0": g["R0"], "tP": 1 - g["tP"], "tR": -(1 - g["tR"]),
          "aH": -(1 + g["aH"]), "xR": -(g["xR"] + g["aH"] * g["xH"]) * L,
-         "my": m + g["my_dim"], "mx": m + g["mx_dim"]}
-    K = {k: float(a) if np.ndim(a) == 0 else np.asarray(a, dtype=float) for k, a in K.items()}
-    per_member = [k for k, a in K.items() if np.ndim(a)]
-    q0, xGm, pi = 0.5 * rho * L * d, xG * m, np.pi
-    sqrt, where = np.sqrt, np.where
+         "my": m + g["my_dim"], "mx": -(m + g["mx_dim"]), "xGm": xG * m,
+         "xGmn": -(xG * m), "q0": 0.5 * rho * L * d, "L": L}
+    K = {k: np.array(a, dtype=float) for k, a in K.items()}
+    per_member = [k for k, a in K.items() if a.ndim]
+    sqrt, where, one = np.sqrt, np.where, _ONE
 
-    def forces(u, v, r, delta, idx=None):
+    def stacked(u, v, r, delta, idx=None):
         c = K
         if idx is not None and per_member:
             c = dict(K)
@@ -387,19 +395,19 @@ def _batch_forces(P, hull, const):
         U2 += v * v
         U = sqrt(U2)
         vp = v / U
-        rp = r * L
+        rp = r * c["L"]
         rp /= U
         beta = np.arctan2(-v, u)
-        Xh, Yh, Nh = hull.evaluate((vp, rp), idx)
+        F = hull.evaluate_rows((vp, rp), idx)
         # propeller: wake in manoeuvring motion, K_T, thrust
         betaP = c["xP"] * rp
-        np.subtract(beta, betaP, out=betaP)
+        betaP = beta - betaP
         w = np.abs(betaP)
         w *= c["C1n"]
-        np.exp(w, out=w)
-        np.subtract(1, w, out=w)
+        w = np.exp(w)
+        w = one - w
         w *= where(betaP > 0, c["C2p"], c["C2m"])
-        w += 1
+        w += one
         w *= c["wP"]  # 1 - w_P
         J = u * w
         J /= c["nD"]
@@ -408,68 +416,74 @@ def _batch_forces(P, hull, const):
         KT *= J
         KT += c["k0"]
         # rudder inflow
-        race = 8 * KT
-        piJ = pi * J
+        race = _EIGHT * KT
+        piJ = _PI * J
         piJ *= J
         race /= piJ
-        race += 1
-        sqrt(race, out=race)
-        race -= 1
+        race += one
+        race = sqrt(race)
+        race -= one
         race *= c["kappa"]
-        race += 1
+        race += one
         s = c["eta"] * race
         s *= race
-        s += 1
+        s += one
         s -= c["eta"]
-        sqrt(s, out=s)
+        s = sqrt(s)
         uR = c["eps"] * u
         uR *= w
         uR *= s
         betaR = c["lR"] * rp
-        np.subtract(beta, betaR, out=betaR)
+        betaR = beta - betaR
         vR = U * where(betaR < 0, c["gm"], c["gp"])
         vR *= betaR
         alpha = np.arctan2(vR, uR)
-        np.subtract(delta, alpha, out=alpha)
+        alpha = delta - alpha
         FN = uR * uR
         vR *= vR
         FN += vR
         FN *= c["cF"]
         FN *= c["fa"]
         FN *= np.sin(alpha)
-        cd = np.cos(delta)
-        q = q0 * U2
         # the parts summed as _mmg_forces sums them
-        FX = Xh - c["R0"]
-        FX *= q
+        X, Y, N = F
+        q = c["q0"] * U2
+        X -= c["R0"]
+        X *= q  # hull
+        Y *= q
+        q *= c["L"]
+        N *= q
         KT *= c["cT"]
         KT *= c["tP"]  # (1 - t_P) T
-        FX += KT
-        X_R = c["tR"] * FN
-        X_R *= np.sin(delta)
-        FX += X_R
-        a = c["my"] * v
-        a *= r
-        FX += a
-        a = xGm * r
-        a *= r
-        FX += a
-        FY = q * Yh
+        X += KT
+        cd = np.cos(delta)
+        a = c["tR"] * FN  # rudder
+        a *= np.sin(delta)
+        X += a
         a = c["aH"] * FN
         a *= cd
-        FY += a
-        a = c["mx"] * u
-        a *= r
-        FY -= a
-        q *= L
-        q *= Nh
+        Y += a
         a = c["xR"] * FN
         a *= cd
-        q += a
-        a = xGm * u
+        N += a
+        a = c["my"] * v  # rigid-body and added-mass Coriolis terms
         a *= r
-        q -= a
-        return FX, FY, q
+        X += a
+        a = c["xGm"] * r
+        a *= r
+        X += a
+        a = c["mx"] * u
+        a *= r
+        Y += a
+        a = c["xGmn"] * u
+        a *= r
+        N += a
+        return F
+
+    def forces(u, v, r, delta, idx=None):
+        F = stacked(u, v, r, delta, idx)
+        return F[0], F[1], F[2]
+    forces.stacked = stacked
     return forces
 
 

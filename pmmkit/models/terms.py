@@ -191,6 +191,11 @@ class Polynomial:
         return steps, C, member, const
 
     def evaluate(self, states: Sequence[np.ndarray], idx=None) -> tuple[np.ndarray, ...]:
+        """X', Y', N' for a batch of states: the rows of :meth:`evaluate_rows`."""
+        out = self.evaluate_rows(states, idx)
+        return out[0], out[1], out[2]
+
+    def evaluate_rows(self, states: Sequence[np.ndarray], idx=None) -> np.ndarray:
         """X', Y', N' for a batch of states.
 
         Parameters
@@ -204,7 +209,8 @@ class Polynomial:
 
         Returns
         -------
-        (X', Y', N') : tuple of ndarray, each ``(n,)``
+        ndarray (3, n)
+            X', Y', N' (a new array, the caller's to scale in place).
 
         Notes
         -----
@@ -230,4 +236,4 @@ class Polynomial:
             out[f] += (c if idx is None else c[idx]) * M[k]
         for f, c in const:
             out[f] += c if isinstance(c, float) or idx is None else c[idx]
-        return out[0], out[1], out[2]
+        return out

@@ -49,6 +49,7 @@ DEFAULT_STEP_PRIME = 0.2
 _EVENT_ITER = 30
 _MAX_EVENTS_PER_STEP = 8
 _ONE = np.array([0])
+_TWO, _ZERO = np.array(2.0), np.array(0.0)
 
 
 class SimulationDiverged(InputError):
@@ -88,7 +89,7 @@ class Rudder:
         else:
             s, t0, o, rate = self.start[idx], self.t_order[idx], self.order[idx], self.rate[idx]
         span = o - s
-        moved = np.minimum(rate * np.maximum(t - t0, 0.0), np.abs(span))
+        moved = np.minimum(rate * np.maximum(t - t0, _ZERO), np.abs(span))
         return s + np.copysign(moved, span)
 
     def kink(self, idx=None):
@@ -357,11 +358,19 @@ class _Engine:
             times = (np.array([[t0], [t0 + hh], [t0 + h]]) if np.ndim(t0) == 0
                      and np.ndim(h) == 0 else np.stack(np.broadcast_arrays(t0, t0 + hh, t0 + h)))
             d1, d2, d4 = self.rudder.angle(times, idx)
+        # the step's numbers as 0-d arrays: cheaper operands than Python floats
+        a_hh, a_h, a_h6 = np.array(hh), np.array(h), np.array(h / 6.0)
         k1 = self.rhs(y, t0, idx, d1)
-        k2 = self.rhs(y + hh * k1, t0 + hh, idx, d2)
-        k3 = self.rhs(y + hh * k2, t0 + hh, idx, d2)
-        k4 = self.rhs(y + h * k3, t0 + h, idx, d4)
-        return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        k2 = self.rhs(y + a_hh * k1, t0 + hh, idx, d2)
+        k3 = self.rhs(y + a_hh * k2, t0 + hh, idx, d2)
+        k4 = self.rhs(y + a_h * k3, t0 + h, idx, d4)
+        k2 += k3
+        k2 *= _TWO
+        k2 += k1
+        k2 += k4
+        k2 *= a_h6
+        k2 += y
+        return k2
 
     def advance(self, y, t0, t1, idx=None):
         """Advance members ``idx`` from ``t0`` to ``t1`` (arrays or scalars); split at kinks."""
@@ -574,6 +583,18 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
                           f"{t_max:g} s", stacklevel=2)
         return _after(prep, traj if keep else _last_sample(traj))
     engine = _Engine(prep, rudder)
+    # one floating-point state for the whole loop (entering one costs a small batch's step
+    # a few per cent): a member that blows up is flagged below, not warned about
+    with np.errstate(all="ignore"):
+        traj = _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max,
+                         on_divergence, recorder, keep)
+    return _after(prep, traj)
+
+
+def _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max, on_divergence,
+              recorder, keep):
+    """The output steps of :func:`integrate` on the batch engine."""
+    n_members, L = prep.batch_size, prep.L
     first = np.vstack((y, rudder.angle(0.0)[None]))
     store = [first]
     if recorder is not None:
@@ -584,11 +605,11 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
     t = 0.0
     done = controller.finished(0.0, y)
     finished = np.where(done, 0, -1)
+    lo, hi = 1e-3 * prep.U0, 5 * prep.U0
     for n in range(n_steps):
         t1 = (n + 1) * dt
-        with np.errstate(all="ignore"):
-            y1 = _step(engine, controller, y, t, t1)
-        bad = _blown_up(y1, prep.U0) & ~diverged
+        y1 = _step(engine, controller, y, t, t1)
+        bad = _blown_up(y1, prep.U0, lo, hi) & ~diverged
         if bad.any():
             last = store[-1]  # u, v, r, x, y, psi, delta at the last good time t
             if on_divergence == "raise":
@@ -618,12 +639,12 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
             break
     if not done.all() and not controller.open_ended:
         warnings.warn(f"{int((~done).sum())} of {n_members} runs did not complete the manoeuvre "
-                      f"within t_max = {t_max:g} s", stacklevel=2)
+                      f"within t_max = {t_max:g} s", stacklevel=3)  # integrate's caller
     times = np.arange(len(store)) * dt if keep else np.array([t])
     traj = _trajectory(np.stack(store), times, L, prep, controller, diverged, t_div, before,
                        after)
     traj.finished = finished if keep else np.where(finished >= 0, 0, -1)
-    return _after(prep, traj)
+    return traj
 
 
 def _after(prep: Prepared, traj: Trajectory) -> Trajectory:
@@ -780,10 +801,14 @@ def _last_sample(traj: Trajectory) -> Trajectory:
                       np.where(traj.finished >= 0, 0, -1), **cut)
 
 
-def _blown_up(y, U0):
+def _blown_up(y, U0, lo=None, hi=None):
+    """Members whose state ``y`` (6, k) is not finite, whose speed left 1e-3 U0 .. 5 U0
+    (``lo``, ``hi`` when the caller has them) or that go astern."""
     U = np.hypot(y[0], y[1])
+    lo = 1e-3 * U0 if lo is None else lo
+    hi = 5 * U0 if hi is None else hi
     with np.errstate(invalid="ignore"):
-        return ~np.isfinite(y).all(axis=0) | (U > 5 * U0) | (U < 1e-3 * U0) | (y[0] <= 0)
+        return ~np.isfinite(y).all(axis=0) | (U > hi) | (U < lo) | (y[0] <= 0)
 
 
 _STATE_NAMES = ("the surge velocity u", "the sway velocity v", "the yaw rate r")

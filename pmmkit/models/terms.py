@@ -17,7 +17,7 @@ import numpy as np
 
 from pmmkit.conventions import parse_name
 from pmmkit.errors import InputError
-from pmmkit.fitting._rows import matmul_cols
+from pmmkit.fitting._rows import _MNK, matmul_cols
 
 __all__ = ["Polynomial"]
 
@@ -108,6 +108,8 @@ class Polynomial:
         self._term_coef = [float(v) if v.ndim == 0 else np.ascontiguousarray(
             np.broadcast_to(v, (self.batch_size,)), dtype=float) for v in values]
         self._evaluate_plan = self._plan()
+        # the columns matmul_cols takes in one block for the (3, rows) coefficient matrix
+        self._one_block = max(256, _MNK // max(3 * len(self._evaluate_plan[0]), 1))
 
     def __contains__(self, name: str) -> bool:
         return name in self.names
@@ -183,7 +185,8 @@ class Polynomial:
             f = "XYN".index(force)
             c = self._term_coef[i]
             if not any(ex):
-                const.append((f, c))
+                # a 0-d array: a cheaper operand for a small array than a Python float
+                const.append((f, np.array(c, dtype=float)))
             elif isinstance(c, float):
                 C[f, rows.index(ex)] += c
             else:
@@ -231,9 +234,10 @@ class Polynomial:
                     M[k] = states[j]
                 else:
                     np.multiply(M[parent], states[j], out=M[k])
-            out = matmul_cols(C, M)
+            # one block of columns (every small batch): the product matmul_cols would take
+            out = C @ M if n <= self._one_block else matmul_cols(C, M)
         for f, k, c in member:
             out[f] += (c if idx is None else c[idx]) * M[k]
         for f, c in const:
-            out[f] += c if isinstance(c, float) or idx is None else c[idx]
+            out[f] += c if c.ndim == 0 or idx is None else c[idx]
         return out

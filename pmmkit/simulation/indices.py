@@ -560,7 +560,9 @@ def zigzag_peaks(ind: dict, heading_deg: float, side: str = "starboard",
 # two around each heading crossing, the three around each zig-zag peak, the track length so far) and
 # hand them to the same interval cores as the indices of a stored trajectory, so both give the same
 # numbers (tests/test_simulation_batches.py).
-_ROW_TO_SAMPLE = [3, 4, 5, 0, 1, 2]  # integrator row (u, v, r, x, y, psi, delta) -> _FIELDS
+# integrator row (u, v, r, x, y, psi, delta) -> _FIELDS (an array: a list index is converted
+# at every sample)
+_ROW_TO_SAMPLE = np.array([3, 4, 5, 0, 1, 2])
 
 
 class TurningRecorder:

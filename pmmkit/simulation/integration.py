@@ -606,6 +606,7 @@ def _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max, on
     done = controller.finished(0.0, y)
     finished = np.where(done, 0, -1)
     lo, hi = 1e-3 * prep.U0, 5 * prep.U0
+    any_diverged = False
     for n in range(n_steps):
         t1 = (n + 1) * dt
         y1 = _step(engine, controller, y, t, t1)
@@ -618,6 +619,7 @@ def _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max, on
                     model, i, t1, np.concatenate(([t], last[:, i])), y1[:, i], prep.U0[i],
                     n_members))
             diverged |= bad
+            any_diverged = True
             t_div[bad] = t1
             before[bad, 0] = t
             before[bad, 1:] = last[:, bad].T
@@ -625,18 +627,24 @@ def _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max, on
             y1[:, bad] = y[:, bad]  # freeze; output NaN from here on
         y = y1
         t = t1
-        row = np.vstack((y, rudder.angle(t)[None]))
-        row[:, diverged] = np.nan
+        row = np.empty((7, n_members))
+        row[:6] = y
+        row[6] = rudder.angle(t)
+        if any_diverged:
+            row[:, diverged] = np.nan
         if recorder is not None:
             recorder.step(n + 1, n * dt, t, row)
         if keep:
             store.append(row)
         else:
             store[0] = row
-        done = controller.finished(t, y) | diverged
-        finished[done & (finished < 0)] = n + 1
-        if done.all():
-            break
+        done = controller.finished(t, y)
+        if any_diverged:
+            done = done | diverged
+        if done.any():
+            finished[done & (finished < 0)] = n + 1
+            if done.all():
+                break
     if not done.all() and not controller.open_ended:
         warnings.warn(f"{int((~done).sum())} of {n_members} runs did not complete the manoeuvre "
                       f"within t_max = {t_max:g} s", stacklevel=3)  # integrate's caller

@@ -331,3 +331,92 @@ def test_a_run_that_does_not_finish_is_still_warned_about(kvlcc2):
         tr, _ = turning_circle(kvlcc2, np.array([35.0, 5.0]), t_max=1300.0)
     assert tr.finished[0] > 0 and tr.finished[1] == -1
     assert tr.member(0, cut=True).t.size == tr.finished[0] + 1
+
+
+# -- small batches: the fast batch forces and each member against its run alone ---------------
+def _states(rng, n, U0):
+    """States around a turn: u near U0, drift and yaw rate of either sign, rudder +-35 deg."""
+    u = U0 * rng.uniform(0.3, 1.1, n)
+    v = U0 * rng.uniform(-0.3, 0.3, n)
+    r = U0 / 300.0 * rng.uniform(-2.0, 2.0, n)
+    d = np.radians(rng.uniform(-35.0, 35.0, n))
+    v[:2], r[:2] = 0.0, 0.0  # straight ahead: the drift angles exactly zero
+    return u, v, r, d
+
+
+@pytest.mark.parametrize("name", SHIPS)
+def test_batch_forces_are_the_plain_expressions_to_the_bit(name):
+    """The batch forces (parameter products precomputed, rows in place, 0-d constants) are
+    the plain expressions of the model, bit for bit: the MMG's _mmg_forces on arrays, the
+    Abkowitz model's _abkowitz_forces; for shared and per-member parameters, all members
+    and a subset idx."""
+    from pmmkit.models.abkowitz import _abkowitz_forces
+    from pmmkit.models.base import ARRAY_MATH
+    from pmmkit.models.mmg import _mmg_forces
+
+    model = load_model(name)
+    rng = np.random.default_rng(5)
+    n = 9
+    U0 = model.operation.U0
+    if model.kind == "mmg":
+        per = {k: float(model.params[k]) * (1 + 0.05 * rng.standard_normal(n))
+               for k in ("tP", "wP0", "C2_plus", "gammaR_minus", "mx", "xR", "lR")}
+    else:
+        per = {k: float(model.derivatives[k]) * (1 + 0.05 * rng.standard_normal(n))
+               for k in ("Yv", "Nr", "Yvdot")}
+    for m in (model, model.with_values(**per)):
+        prep = m.prepare(np.full(n, U0) * rng.uniform(0.8, 1.2, n))
+        u, v, r, d = _states(rng, n, U0)
+        for idx in (None, np.array([6, 1, 4])):
+            sel = slice(None) if idx is None else idx
+            got = prep.forces(u[sel], v[sel], r[sel], d[sel], idx)
+            if m.kind == "mmg":
+                s = m.ship
+                P = dict(m.params, eta=m.params["DP"] / m.params["HR"], R0=m.R0,
+                         n=prep.info["propeller_rps"])
+                P["mx_dim"], P["my_dim"] = m.dimensional_masses()[1:3]
+                g = P if idx is None else {k: (a if np.ndim(a) == 0 else a[idx])
+                                           for k, a in P.items()}
+                want = _mmg_forces(ARRAY_MATH, u[sel], v[sel], r[sel], d[sel], g,
+                                   lambda vp, rp: m.hull.evaluate((vp, rp), idx),
+                                   (s.L, s.T, s.rho, s.xG, s.mass))
+            else:
+                s = m.ship
+                U = np.sqrt(u[sel] ** 2 + v[sel] ** 2)
+                U0s = prep.U0[sel]
+                x0 = sum((m.poly.value(k) for k in m._x_const), 0.0)
+                thrust = -(0.5 * s.rho * s.L ** 2) * prep.U0 ** 2 * x0 * np.ones(n)
+                prime = m.poly.evaluate(((u[sel] - U0s) / U, v[sel] / U, r[sel] * s.L / U,
+                                         d[sel]), idx)
+                want = _abkowitz_forces(u[sel], v[sel], r[sel], U, prime, thrust[sel],
+                                        (0.5 * s.rho * s.L ** 2, s.L, s.mass, s.xG,
+                                         not m.rigid_body_in_derivatives))
+            for a, b in zip(got, want):
+                assert np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("name", SHIPS)
+def test_a_small_batch_is_its_members_run_alone(name):
+    """Each member of a small batch (turns of several rudder angles, sides and speeds; zig-zags)
+    follows the trajectory of its run alone on the float path to 1e-12, and the batch's
+    indices are those of the runs alone to 1e-12."""
+    model = load_model(name)
+    U0 = model.operation.U0
+    rud = np.array([35.0, 20.0, 10.0, 25.0, 15.0])
+    side = np.array(["starboard", "port", "starboard", "port", "starboard"])
+    speed = U0 * np.array([1.0, 0.9, 1.1, 1.0, 0.8])
+    dt = 0.2 * model.ship.L / float(np.min(speed))
+    t_max = 400 * model.ship.L / float(np.min(speed))
+    for run in (turning_circle, zigzag):
+        batch, ind = run(model, rud, side=side, U0=speed, dt=dt, t_max=t_max)
+        for i in range(rud.size):
+            alone, one = run(model, float(rud[i]), side=str(side[i]), U0=float(speed[i]),
+                             dt=dt, t_max=t_max)
+            member = batch.member(i, cut=True)
+            assert member.t.size == alone.t.size
+            for k in ("x", "y", "psi", "u", "v", "r", "delta"):
+                a, b = getattr(member, k), getattr(alone, k)
+                scale = np.max(np.abs(b)) or 1.0
+                assert np.max(np.abs(a - b)) <= 1e-12 * scale, (run.__name__, i, k)
+            for k, v in one.items():
+                assert rel([ind[k][i]], v) <= 1e-12, (run.__name__, i, k)

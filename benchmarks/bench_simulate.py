@@ -7,6 +7,11 @@ run, and writes ``benchmarks/results_simulate.md``:
 * single shot: median wall time of one run in-process after warm-up (target <= 5 ms), and
   shipmmg 0.0.11 on the same case when it is installed (its time at a converged tolerance and
   at its loose default; the ratio worded "N x faster" or "N x slower");
+* small batches: the CPU time of ``simulate_batch(kvlcc2 | mariner, "turning")`` at
+  B = 1, 10, 100, 1,000, 10,000 runs, per circle, and the fit t = a + b B (a: the fixed cost
+  of a call, targets a <= 5 ms, B = 10 <= 0.5 ms and B = 100 <= 0.15 ms per circle); with
+  ``--baseline DIR`` the same figures of the pmmkit checkout DIR, measured in the same run by
+  child processes taken in turn (old, new, old, new ...), and the ratios;
 * batch: turning circles per second and bytes per member for 1,000 and 10,000 runs with the
   indices only (``simulate_batch``, recorded while integrating; targets >= 10,000/s and
   <= 5 kB per member) and with every trajectory kept (``turning_circle`` on arrays);
@@ -16,7 +21,8 @@ run, and writes ``benchmarks/results_simulate.md``:
   (target within 2x).
 
 Run it as a script (``python benchmarks/bench_simulate.py``): the process pool needs the
-``if __name__ == "__main__"`` guard.
+``if __name__ == "__main__"`` guard. ``--only-small`` runs the small-batch section alone (and
+writes nothing).
 
 Times are wall-clock on the machine as it is (shared machines vary by +-20 % and more; the
 load average is printed); CPU time is given beside the in-process numbers. Peak memory is the
@@ -182,12 +188,138 @@ def trim_effect():
     return rates
 
 
+SMALL_B = (1, 10, 100, 1000, 10000)
+SMALL_SHIPS = ("kvlcc2", "mariner")
+
+
+def small_batch_times(ships=SMALL_SHIPS, sizes=SMALL_B, budget=2.0):
+    """Least CPU time (s) of ``simulate_batch(ship, "turning", rudder_deg=35 x B)`` over repeats
+    (about ``budget`` s of runs per size, at least 3), per ship and batch size. CPU time: the
+    machine is shared, and a call waiting for a core is not slower code."""
+    out = {}
+    for ship in ships:
+        m = load_model(ship)
+        for B in sizes:
+            rud = np.full(B, 35.0)
+            c0 = time.process_time()
+            simulate_batch(m, "turning", rudder_deg=rud)  # warm-up, and the cost of one
+            one = time.process_time() - c0
+            best = one
+            for _ in range(max(3, min(25, int(budget / max(one, 1e-4))))):
+                c0 = time.process_time()
+                simulate_batch(m, "turning", rudder_deg=rud)
+                best = min(best, time.process_time() - c0)
+            out[f"{ship} {B}"] = best
+    return out
+
+
+def small_batch_rounds(baseline, rounds=3):
+    """:func:`small_batch_times` of this tree and (``baseline``: a pmmkit checkout, or None)
+    of the baseline, each in a child process, taken in turn ``rounds`` times; the least time
+    of each (ship, B) over the rounds."""
+    import json
+    import subprocess
+    here = str(Path(__file__).resolve().parents[1])
+    trees = {"new": here} if baseline is None else {"old": str(Path(baseline).resolve()),
+                                                    "new": here}
+    best: dict[str, dict] = {k: {} for k in trees}
+    for _ in range(rounds):
+        for label, tree in trees.items():
+            env = dict(os.environ, PYTHONPATH=tree)
+            out = subprocess.run([sys.executable, str(Path(__file__).resolve()),
+                                  "--small-child"], env=env, cwd=tree, check=True,
+                                 capture_output=True, text=True).stdout
+            for k, v in json.loads(out.splitlines()[-1]).items():
+                best[label][k] = min(best[label].get(k, math.inf), v)
+    return best
+
+
+def fixed_cost_fit(times, ship, sizes=(10, 100, 1000)):
+    """(a, b) of t = a + b B by least squares over the batch sizes of one chunk (a: s per
+    call, b: s per circle)."""
+    B = np.array(sizes, dtype=float)
+    t = np.array([times[f"{ship} {int(b)}"] for b in sizes])
+    b, a = np.polyfit(B, t, 1)
+    return a, b
+
+
+def small_batch_section(say, baseline, rounds):
+    """The small-batch section of the results (module docstring)."""
+    best = small_batch_rounds(baseline, rounds)
+    new = best["new"]
+    old = best.get("old")
+    say("## Small batches: the fixed cost of a call")
+    say()
+    say("`simulate_batch(model, 'turning', rudder_deg=np.full(B, 35.0))`, indices only, least "
+        f"CPU time over repeats in each of {rounds} rounds of child processes"
+        + (f", the baseline `{baseline}` and this tree taken in turn (old, new, old, new ...)"
+           if old else "") + ". B = 1 runs on Python floats; B = 10,000 is two chunks of "
+        "5,000. The machine was shared with other benchmarks and test runs: CPU time, not "
+        "wall time, and least of the repeats.")
+    say()
+    head = "| model | B | ms per call | ms per circle |"
+    rule = "|---|---|---|---|"
+    if old:
+        head += " baseline ms per circle | baseline / this |"
+        rule += "---|---|"
+    say(head)
+    say(rule)
+    for ship in SMALL_SHIPS:
+        for B in SMALL_B:
+            k = f"{ship} {B}"
+            row = f"| {ship} | {B:,} | {1e3 * new[k]:.2f} | {1e3 * new[k] / B:.4f} |"
+            if old:
+                row += f" {1e3 * old[k] / B:.4f} | {old[k] / new[k]:.2f}x |"
+            say(row)
+    say()
+    say("Fit t = a + b B over B = 10, 100, 1,000 (one chunk each): a is the fixed cost of a "
+        "call (the per-call overhead of ~590 right-hand sides of a KVLCC2 circle, ~800 of a "
+        "Mariner one), b the cost of one more circle.")
+    say()
+    say("| model | a (fixed, ms) | b (us per circle) |" + (" baseline a | baseline b | a: "
+                                                            "baseline / this |" if old else ""))
+    say("|---|---|---|" + ("---|---|---|" if old else ""))
+    fits = {}
+    for ship in SMALL_SHIPS:
+        a, b = fixed_cost_fit(new, ship)
+        fits[ship] = (a, b)
+        row = f"| {ship} | {1e3 * a:.1f} | {1e6 * b:.1f} |"
+        if old:
+            ao, bo = fixed_cost_fit(old, ship)
+            row += f" {1e3 * ao:.1f} | {1e6 * bo:.1f} | {ao / a:.2f}x |"
+        say(row)
+    say()
+    k = "kvlcc2"
+    a, _ = fits[k]
+    def met(ok):
+        return "met" if ok else "not met"
+    c10, c100 = new[k + " 10"] / 10, new[k + " 100"] / 100
+    say(f"Targets (KVLCC2): fixed cost <= 5 ms: {1e3 * a:.1f} ms ({met(a <= 5e-3)}); "
+        f"B = 10 <= 0.5 ms per circle: {1e3 * c10:.2f} ms ({met(c10 <= 5e-4)}); "
+        f"B = 100 <= 0.15 ms per circle: {1e3 * c100:.3f} ms ({met(c100 <= 1.5e-4)}). "
+        "The big batch: "
+        f"{1e6 * new[k + ' 10000'] / 10000:.1f} us per circle; the issue's C kernel of the same "
+        "right-hand side (vectorised over members, one core, measured there, not here) ran "
+        f"7.0 us: {new[k + ' 10000'] / 10000 / 7.0e-6:.1f}x that (stretch target 3x).")
+    say()
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repeats, 2,000-run batches")
     ap.add_argument("--no-dask", action="store_true", help="skip the LocalCluster run")
+    ap.add_argument("--baseline", metavar="DIR",
+                    help="a pmmkit checkout to measure the small batches of in the same run")
+    ap.add_argument("--rounds", type=int, default=3, help="small-batch rounds (default 3)")
+    ap.add_argument("--only-small", action="store_true",
+                    help="the small-batch section alone (nothing written)")
+    ap.add_argument("--small-child", action="store_true", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     warnings.simplefilter("ignore")
+    if args.small_child:  # one round of small_batch_rounds, in the tree of PYTHONPATH
+        import json
+        print(json.dumps(small_batch_times(budget=0.5 if args.quick else 2.0)))
+        return
     lines = []
 
     def say(text=""):
@@ -205,6 +337,9 @@ def main(argv=None):
         f"(numpy {np.__version__}, Python {sys.version.split()[0]}). Full scale, starboard, "
         f"to 540 deg, U0 = {U0:.4f} m/s, RK4 step {dt:.3f} s ({DEFAULT_STEP_PRIME} L/U0).")
     say()
+    if args.only_small:
+        small_batch_section(say, args.baseline, args.rounds)
+        return
     say("## Convergence")
     say()
     _, a = turning_circle(m, 35.0, dt=dt)
@@ -249,6 +384,8 @@ def main(argv=None):
             f"{a['tactical_diameter_L'][0]:.4f} L. shipmmg uses the older wake model "
             "w_P = w_P0 exp(-4 beta_P^2) and U at G, so its indices differ by ~1 %.")
         say()
+
+    small_batch_section(say, args.baseline, 1 if args.quick else args.rounds)
 
     say("## Batches")
     say()

@@ -732,6 +732,8 @@ class ZigZagRecorder:
             # a sample of swing k: at or after execute k+1 and not after execute k+2 (which,
             # when it falls in this step, is known by now and lies before t1)
             take = (t1 >= t_a) & ~(t1 > t_b)
+            if not take.any():  # fmax with -inf everywhere: the maxima as they are
+                continue
             mb, mr = self.maxima[k]
             self.maxima[k] = (np.fmax(mb, np.where(take, beta, -np.inf)),
                               np.fmax(mr, np.where(take, rp, -np.inf)))

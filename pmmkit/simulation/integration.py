@@ -450,10 +450,13 @@ def _step(engine: _Engine, ctrl: Controller, y0, t0: float, t1: float):
     ys, yout = y0, y1
     copied = False
     active = np.arange(n_members)
-    for _ in range(_MAX_EVENTS_PER_STEP):
+    for it in range(_MAX_EVENTS_PER_STEP):
         if active.size == 0:
             break
-        ya, y1a, tsa = ys[:, active], yout[:, active], ts[active]
+        if it == 0:  # every member, in order: no gathered copies
+            ya, y1a, tsa = ys, yout, ts.copy()
+        else:
+            ya, y1a, tsa = ys[:, active], yout[:, active], ts[active]
         if ctrl.has_times:
             tn = np.asarray(ctrl.next_time(tsa, active), dtype=float)
             timed = tn <= t1 + tol

@@ -337,6 +337,11 @@ def main(argv=None):
         f"(numpy {np.__version__}, Python {sys.version.split()[0]}). Full scale, starboard, "
         f"to 540 deg, U0 = {U0:.4f} m/s, RK4 step {dt:.3f} s ({DEFAULT_STEP_PRIME} L/U0).")
     say()
+    say("The machine is shared (other benchmarks and test suites run beside this one): wall "
+        "times include waiting for a core and move with the load; the CPU times, and the "
+        "small-batch figures against the baseline measured in the same run, are the ones to "
+        "compare.")
+    say()
     if args.only_small:
         small_batch_section(say, args.baseline, args.rounds)
         return
@@ -385,6 +390,7 @@ def main(argv=None):
             "w_P = w_P0 exp(-4 beta_P^2) and U at G, so its indices differ by ~1 %.")
         say()
 
+    say()
     small_batch_section(say, args.baseline, 1 if args.quick else args.rounds)
 
     say("## Batches")

@@ -303,11 +303,13 @@ class Trajectory:
 class _Engine:
     """Fixed-step RK4 over a batch with an exact rate-limited rudder and split steps.
 
-    Small batches pay per numpy call, not per member, so each step makes as few calls as it
-    can: the rudder angle of the three stage times in one evaluation, each stage's rates
-    written into one (6, k) array (:meth:`Prepared.accelerations_into`), a step without a
-    rudder kink tested on floats. The arithmetic is the plain RK4 of the reference engine
-    (tests/_reference_sim.py), operation for operation.
+    Small batches pay per numpy call (~0.2 us each before an element is touched, more with a
+    Python number as operand), not per member, so each step makes as few calls as it can:
+    the rudder angle of the three stage times in one evaluation, each stage's rates written
+    into one (6, k) array (:meth:`Prepared.accelerations_into`), the stage sums in place with
+    0-d arrays for the step's numbers, a step without a rudder kink tested on floats. The
+    arithmetic is the plain RK4 of the reference engine (tests/_reference_sim.py), operation
+    for operation, so the numbers are the same to the bit.
     """
 
     def __init__(self, prep: Prepared, rudder: Rudder):
@@ -378,8 +380,8 @@ class _Engine:
         tk = self.rudder.kink(idx)
         if np.ndim(t0) == 0 and np.ndim(t1) == 0:
             # one step for every member: the kink test on floats, and scalar times, so the
-            # stage products are an array times a float (the same numbers, fewer and cheaper
-            # operations)
+            # stage products are an array times a number (the same numbers, fewer and
+            # cheaper operations)
             t0, t1 = float(t0), float(t1)
             tol = 1e-9 * max(abs(t1 - t0), 1e-12)
             split = (tk > t0 + tol) & (tk < t1 - tol)

@@ -174,7 +174,11 @@ class Prepared:
         Mass-matrix entries (kg, kg m, kg m^2).
     forces : callable
         ``forces(u, v, r, delta, idx) -> (FX, FY, FN)`` in N, N, N m, for the batch members
-        ``idx`` (an index array, or None for all members in order).
+        ``idx`` (an index array, or None for all members in order). It may carry an
+        attribute ``stacked``: the same forces as one new (3, k) array, which
+        :meth:`accelerations_into` scales in place (the MMG and Abkowitz batch forces); a
+        function that wraps ``forces`` to change them must not copy that attribute
+        (``functools.wraps`` would).
     info : dict
         Model-specific values worth printing (e.g. the self-propulsion rpm).
     scalar_forces : callable, optional

@@ -248,6 +248,14 @@ def small_batch_section(say, baseline, rounds):
     best = small_batch_rounds(baseline, rounds)
     new = best["new"]
     old = best.get("old")
+    if old:
+        import subprocess
+        try:  # the baseline named by its commit, not by where it was checked out
+            rev = subprocess.run(["git", "-C", str(baseline), "rev-parse", "--short", "HEAD"],
+                                 check=True, capture_output=True, text=True).stdout.strip()
+            baseline = f"{rev} (a clean checkout)"
+        except (OSError, subprocess.CalledProcessError):
+            pass
     say("## Small batches: the fixed cost of a call")
     say()
     say("`simulate_batch(model, 'turning', rudder_deg=np.full(B, 35.0))`, indices only, least "

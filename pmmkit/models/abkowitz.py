@@ -280,9 +280,11 @@ class AbkowitzModel(ManoeuvringModel):
         def take(a, idx):
             return a if idx is None or np.ndim(a) == 0 else a[idx]
 
-        qX, rigid = const[0], const[4]
-        scale = np.array([[qX], [qX], [qX * L]])  # (qX, qX, qX L) U^2
-        coriolis = np.array([[-m], [-(m * xG)]])  # Y, N: - m u r, - m xG u r
+        rigid = const[4]
+        # the constants as 0-d arrays: a Python number as operand costs a small array's
+        # operation ~60 % more (pmmkit.models.mmg._batch_forces)
+        qX, qXL, L0, xG0, m0 = (np.array(x) for x in (const[0], const[0] * L, L, xG, m))
+        m_neg, mxG_neg = np.array(-m), np.array(-(m * xG))
 
         def stacked(u, v, r, delta, idx=None):
             # _abkowitz_forces on arrays as one (3, k) array, operation for operation (a - b
@@ -292,24 +294,32 @@ class AbkowitzModel(ManoeuvringModel):
             else:
                 U = u * u
                 U += v * v
-                np.sqrt(U, out=U)
+                U = np.sqrt(U)
             du = u - take(U0, idx)
             du /= U
-            rp = r * L
+            rp = r * L0
             rp /= U
             F = poly.evaluate_rows((du, v / U, rp, delta), idx)
-            F *= scale * (U * U)
-            F[0] += take(thrust, idx)
+            X, Y, N = F
+            U2 = U * U
+            N *= qXL * U2  # (qX L) U^2 N'
+            U2 *= qX
+            X *= U2
+            X += take(thrust, idx)
+            Y *= U2
             if rigid:
                 a = v * r
-                b = xG * r
+                b = xG0 * r
                 b *= r
                 a += b
-                a *= m
-                F[0] += a
-                c = coriolis * u
-                c *= r
-                F[1:] += c
+                a *= m0
+                X += a
+                a = m_neg * u
+                a *= r
+                Y += a
+                a = mxG_neg * u
+                a *= r
+                N += a
             return F
 
         def forces(u, v, r, delta, idx=None):

@@ -280,11 +280,52 @@ class AbkowitzModel(ManoeuvringModel):
         def take(a, idx):
             return a if idx is None or np.ndim(a) == 0 else a[idx]
 
+        rigid = const[4]
+        # the constants as 0-d arrays: a Python number as operand costs a small array's
+        # operation ~60 % more (pmmkit.models.mmg._batch_forces)
+        qX, qXL, L0, xG0, m0 = (np.array(x) for x in (const[0], const[0] * L, L, xG, m))
+        m_neg, mxG_neg = np.array(-m), np.array(-(m * xG))
+
+        def stacked(u, v, r, delta, idx=None):
+            # _abkowitz_forces on arrays as one (3, k) array, operation for operation (a - b
+            # as a + (-b), products commuted): a small batch pays per numpy call
+            if carriage:
+                U = take(Uc, idx)
+            else:
+                U = u * u
+                U += v * v
+                U = np.sqrt(U)
+            du = u - take(U0, idx)
+            du /= U
+            rp = r * L0
+            rp /= U
+            F = poly.evaluate_rows((du, v / U, rp, delta), idx)
+            X, Y, N = F
+            U2 = U * U
+            N *= qXL * U2  # (qX L) U^2 N'
+            U2 *= qX
+            X *= U2
+            X += take(thrust, idx)
+            Y *= U2
+            if rigid:
+                a = v * r
+                b = xG0 * r
+                b *= r
+                a += b
+                a *= m0
+                X += a
+                a = m_neg * u
+                a *= r
+                Y += a
+                a = mxG_neg * u
+                a *= r
+                N += a
+            return F
+
         def forces(u, v, r, delta, idx=None):
-            U = take(Uc, idx) if carriage else np.sqrt(u * u + v * v)
-            du = (u - take(U0, idx)) / U
-            poly_x = poly.evaluate((du, v / U, r * L / U, delta), idx)
-            return _abkowitz_forces(u, v, r, U, poly_x, take(thrust, idx), const)
+            F = stacked(u, v, r, delta, idx)
+            return F[0], F[1], F[2]
+        forces.stacked = stacked
 
         def scalar_forces(i):
             f = poly.scalar(i)

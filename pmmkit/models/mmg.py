@@ -233,10 +233,7 @@ class MMGModel(ManoeuvringModel):
         const = (s.L, s.T, s.rho, s.xG, m)
         hull = self.hull
 
-        def forces(u, v, r, delta, idx=None):
-            g = P if idx is None else {k: (a if np.ndim(a) == 0 else a[idx]) for k, a in P.items()}
-            return _mmg_forces(ARRAY_MATH, u, v, r, delta, g,
-                               lambda vp, rp: hull.evaluate((vp, rp), idx), const)
+        forces = _batch_forces(P, hull, const)
 
         def scalar_forces(i):
             g = {k: float(a if np.ndim(a) == 0 else a[i]) for k, a in P.items()}
@@ -351,6 +348,143 @@ def _mmg_forces(xp, u, v, r, delta, g, hull, const):
     return (Xh + Xp + Xr + (m + g["my_dim"]) * v * r + xG * m * r * r,
             Yh + Yr - (m + g["mx_dim"]) * u * r,
             Nh + Nr - xG * m * u * r)
+
+
+#: Numbers of the MMG expressions as 0-d arrays: an operation between a small array and a
+#: Python number costs numpy a conversion (~60 % more than between arrays).
+_ONE, _EIGHT, _PI = np.array(1.0), np.array(8.0), np.array(np.pi)
+
+
+def _batch_forces(P, hull, const):
+    """``forces(u, v, r, delta, idx)`` of a batch: :func:`_mmg_forces` on arrays, with every
+    product of parameters alone computed once here; ``forces.stacked`` gives the same as
+    one (3, k) array (:meth:`pmmkit.models.base.Prepared.accelerations_into` uses it).
+
+    A batch of ten ships costs nearly as many microseconds as one of a thousand: each numpy
+    call costs ~0.2 us before it touches an element, more with a Python number as operand
+    or a shape to broadcast. :func:`_mmg_forces` spends most of a small batch's time on
+    operations between parameters (0-d arrays), dictionary look-ups and temporaries. Here
+    the parameter products that lead each expression are computed once (0-d arrays when
+    shared, arrays when they differ per member), every operation is between arrays of one
+    shape or with a 0-d array, and the temporaries are reused. Every element sees the
+    operations of :func:`_mmg_components` in the same order (a - b as a + (-b), products
+    commuted), so the numbers are the same to the bit (tests/test_simulation_batches.py)."""
+    L, d, rho, xG, m = const
+    g = P
+    # the leading parameter products of each expression, as _mmg_components writes them
+    K = {"xP": g["xP"], "lR": g["lR"], "C1n": -g["C1"], "C2p": g["C2_plus"] - 1,
+         "C2m": g["C2_minus"] - 1, "wP": 1 - g["wP0"], "nD": g["n"] * g["DP"],
+         "k0": g["k0"], "k1": g["k1"], "k2": g["k2"], "kappa": g["kappa"], "eta": g["eta"],
+         "eps": g["epsilon"], "cT": rho * g["n"] * g["n"] * g["DP"] ** 4,
+         "gm": g["gammaR_minus"], "gp": g["gammaR_plus"], "cF": 0.5 * rho * g["AR"],
+         "fa": g["f_alpha"], "R0": g["R0"], "tP": 1 - g["tP"], "tR": -(1 - g["tR"]),
+         "aH": -(1 + g["aH"]), "xR": -(g["xR"] + g["aH"] * g["xH"]) * L,
+         "my": m + g["my_dim"], "mx": -(m + g["mx_dim"]), "xGm": xG * m,
+         "xGmn": -(xG * m), "q0": 0.5 * rho * L * d, "L": L}
+    K = {k: np.array(a, dtype=float) for k, a in K.items()}
+    per_member = [k for k, a in K.items() if a.ndim]
+    sqrt, where, one = np.sqrt, np.where, _ONE
+
+    def stacked(u, v, r, delta, idx=None):
+        c = K
+        if idx is not None and per_member:
+            c = dict(K)
+            for k in per_member:
+                c[k] = K[k][idx]
+        U2 = u * u
+        U2 += v * v
+        U = sqrt(U2)
+        vp = v / U
+        rp = r * c["L"]
+        rp /= U
+        beta = np.arctan2(-v, u)
+        F = hull.evaluate_rows((vp, rp), idx)
+        # propeller: wake in manoeuvring motion, K_T, thrust
+        betaP = c["xP"] * rp
+        betaP = beta - betaP
+        w = np.abs(betaP)
+        w *= c["C1n"]
+        w = np.exp(w)
+        w = one - w
+        w *= where(betaP > 0, c["C2p"], c["C2m"])
+        w += one
+        w *= c["wP"]  # 1 - w_P
+        J = u * w
+        J /= c["nD"]
+        KT = c["k2"] * J
+        KT += c["k1"]
+        KT *= J
+        KT += c["k0"]
+        # rudder inflow
+        race = _EIGHT * KT
+        piJ = _PI * J
+        piJ *= J
+        race /= piJ
+        race += one
+        race = sqrt(race)
+        race -= one
+        race *= c["kappa"]
+        race += one
+        s = c["eta"] * race
+        s *= race
+        s += one
+        s -= c["eta"]
+        s = sqrt(s)
+        uR = c["eps"] * u
+        uR *= w
+        uR *= s
+        betaR = c["lR"] * rp
+        betaR = beta - betaR
+        vR = U * where(betaR < 0, c["gm"], c["gp"])
+        vR *= betaR
+        alpha = np.arctan2(vR, uR)
+        alpha = delta - alpha
+        FN = uR * uR
+        vR *= vR
+        FN += vR
+        FN *= c["cF"]
+        FN *= c["fa"]
+        FN *= np.sin(alpha)
+        # the parts summed as _mmg_forces sums them
+        X, Y, N = F
+        q = c["q0"] * U2
+        X -= c["R0"]
+        X *= q  # hull
+        Y *= q
+        q *= c["L"]
+        N *= q
+        KT *= c["cT"]
+        KT *= c["tP"]  # (1 - t_P) T
+        X += KT
+        cd = np.cos(delta)
+        a = c["tR"] * FN  # rudder
+        a *= np.sin(delta)
+        X += a
+        a = c["aH"] * FN
+        a *= cd
+        Y += a
+        a = c["xR"] * FN
+        a *= cd
+        N += a
+        a = c["my"] * v  # rigid-body and added-mass Coriolis terms
+        a *= r
+        X += a
+        a = c["xGm"] * r
+        a *= r
+        X += a
+        a = c["mx"] * u
+        a *= r
+        Y += a
+        a = c["xGmn"] * u
+        a *= r
+        N += a
+        return F
+
+    def forces(u, v, r, delta, idx=None):
+        F = stacked(u, v, r, delta, idx)
+        return F[0], F[1], F[2]
+    forces.stacked = stacked
+    return forces
 
 
 def _plain(v):

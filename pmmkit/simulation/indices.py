@@ -560,7 +560,9 @@ def zigzag_peaks(ind: dict, heading_deg: float, side: str = "starboard",
 # two around each heading crossing, the three around each zig-zag peak, the track length so far) and
 # hand them to the same interval cores as the indices of a stored trajectory, so both give the same
 # numbers (tests/test_simulation_batches.py).
-_ROW_TO_SAMPLE = [3, 4, 5, 0, 1, 2]  # integrator row (u, v, r, x, y, psi, delta) -> _FIELDS
+# integrator row (u, v, r, x, y, psi, delta) -> _FIELDS (an array: a list index is converted
+# at every sample)
+_ROW_TO_SAMPLE = np.array([3, 4, 5, 0, 1, 2])
 
 
 class TurningRecorder:
@@ -730,6 +732,8 @@ class ZigZagRecorder:
             # a sample of swing k: at or after execute k+1 and not after execute k+2 (which,
             # when it falls in this step, is known by now and lies before t1)
             take = (t1 >= t_a) & ~(t1 > t_b)
+            if not take.any():  # fmax with -inf everywhere: the maxima as they are
+                continue
             mb, mr = self.maxima[k]
             self.maxima[k] = (np.fmax(mb, np.where(take, beta, -np.inf)),
                               np.fmax(mr, np.where(take, rp, -np.inf)))

@@ -49,6 +49,7 @@ DEFAULT_STEP_PRIME = 0.2
 _EVENT_ITER = 30
 _MAX_EVENTS_PER_STEP = 8
 _ONE = np.array([0])
+_TWO, _ZERO = np.array(2.0), np.array(0.0)
 
 
 class SimulationDiverged(InputError):
@@ -88,7 +89,7 @@ class Rudder:
         else:
             s, t0, o, rate = self.start[idx], self.t_order[idx], self.order[idx], self.rate[idx]
         span = o - s
-        moved = np.minimum(rate * np.maximum(t - t0, 0.0), np.abs(span))
+        moved = np.minimum(rate * np.maximum(t - t0, _ZERO), np.abs(span))
         return s + np.copysign(moved, span)
 
     def kink(self, idx=None):
@@ -300,12 +301,22 @@ class Trajectory:
 
 # -- RK4 engine ------------------------------------------------------------------------------
 class _Engine:
-    """Fixed-step RK4 over a batch with an exact rate-limited rudder and split steps."""
+    """Fixed-step RK4 over a batch with an exact rate-limited rudder and split steps.
+
+    Small batches pay per numpy call (~0.2 us each before an element is touched, more with a
+    Python number as operand), not per member, so each step makes as few calls as it can:
+    the rudder angle of the three stage times in one evaluation, each stage's rates written
+    into one (6, k) array (:meth:`Prepared.accelerations_into`), the stage sums in place with
+    0-d arrays for the step's numbers, a step without a rudder kink tested on floats. The
+    arithmetic is the plain RK4 of the reference engine (tests/_reference_sim.py), operation
+    for operation, so the numbers are the same to the bit.
+    """
 
     def __init__(self, prep: Prepared, rudder: Rudder):
         self.prep = prep
         self.rudder = rudder
         self._scalar: dict[int, object] = {}
+        self._one = prep.scalar_forces is not None
 
     def _rhs1(self, y, t, i):
         """Right-hand side of one member on Python floats (no array overheads)."""
@@ -322,38 +333,67 @@ class _Engine:
         c, s = math.cos(psi), math.sin(psi)
         return np.array([[ud], [vd], [rdd], [u * c - v * s], [u * s + v * c], [r]])
 
-    def rhs(self, y, t, idx):
-        if y.shape[1] == 1 and self.prep.scalar_forces is not None:
+    def rhs(self, y, t, idx, delta=None):
+        """The rates (6, k) of the states ``y`` (6, k) of members ``idx`` at time(s) ``t``;
+        ``delta``: their rudder angle at ``t`` when the caller has it."""
+        if y.shape[1] == 1 and self._one:
             return self._rhs1(y, t, 0 if idx is None else int(np.asarray(idx).reshape(-1)[0]))
         u, v, r, psi = y[0], y[1], y[2], y[5]
-        d = self.rudder.angle(t, idx)
-        ud, vd, rd = self.prep.accelerations(u, v, r, d, idx, psi=psi)
+        d = self.rudder.angle(t, idx) if delta is None else delta
+        out = np.empty_like(y)
+        self.prep.accelerations_into(out, u, v, r, d, idx, psi=psi)
         c, s = np.cos(psi), np.sin(psi)
-        return np.stack((ud, vd, rd, u * c - v * s, u * s + v * c, r))
+        # u c - v s, u s + v c as the reference writes them
+        np.multiply(u, c, out=out[3])
+        out[3] -= v * s
+        np.multiply(u, s, out=out[4])
+        out[4] += v * c
+        out[5] = r
+        return out
 
     def rk4(self, y, t0, h, idx):
-        k1 = self.rhs(y, t0, idx)
-        k2 = self.rhs(y + (0.5 * h) * k1, t0 + 0.5 * h, idx)
-        k3 = self.rhs(y + (0.5 * h) * k2, t0 + 0.5 * h, idx)
-        k4 = self.rhs(y + h * k3, t0 + h, idx)
-        return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        hh = 0.5 * h
+        if y.shape[1] == 1 and self._one:
+            d1 = d2 = d4 = None
+        else:
+            # the rudder at t0, t0 + h/2 (stages 2 and 3) and t0 + h in one evaluation
+            times = (np.array([[t0], [t0 + hh], [t0 + h]]) if np.ndim(t0) == 0
+                     and np.ndim(h) == 0 else np.stack(np.broadcast_arrays(t0, t0 + hh, t0 + h)))
+            d1, d2, d4 = self.rudder.angle(times, idx)
+        # the step's numbers as 0-d arrays: cheaper operands than Python floats
+        a_hh, a_h, a_h6 = np.array(hh), np.array(h), np.array(h / 6.0)
+        k1 = self.rhs(y, t0, idx, d1)
+        k2 = self.rhs(y + a_hh * k1, t0 + hh, idx, d2)
+        k3 = self.rhs(y + a_hh * k2, t0 + hh, idx, d2)
+        k4 = self.rhs(y + a_h * k3, t0 + h, idx, d4)
+        k2 += k3
+        k2 *= _TWO
+        k2 += k1
+        k2 += k4
+        k2 *= a_h6
+        k2 += y
+        return k2
 
     def advance(self, y, t0, t1, idx=None):
         """Advance members ``idx`` from ``t0`` to ``t1`` (arrays or scalars); split at kinks."""
         k = y.shape[1]
-        common = np.ndim(t0) == 0 and np.ndim(t1) == 0
-        if common:
+        tk = self.rudder.kink(idx)
+        if np.ndim(t0) == 0 and np.ndim(t1) == 0:
+            # one step for every member: the kink test on floats, and scalar times, so the
+            # stage products are an array times a number (the same numbers, fewer and
+            # cheaper operations)
             t0, t1 = float(t0), float(t1)
+            tol = 1e-9 * max(abs(t1 - t0), 1e-12)
+            split = (tk > t0 + tol) & (tk < t1 - tol)
+            if not split.any():
+                return self.rk4(y, t0, t1 - t0, idx)
         t0a = np.broadcast_to(np.asarray(t0, dtype=float), (k,))
         t1a = np.broadcast_to(np.asarray(t1, dtype=float), (k,))
         h = t1a - t0a
-        tk = self.rudder.kink(idx)
         tol = 1e-9 * np.maximum(np.abs(h), 1e-12)
         split = (tk > t0a + tol) & (tk < t1a - tol)
         if not split.any():
-            # one step for every member: scalar times, so the stage products are an array
-            # times a float (the same numbers, fewer and cheaper operations)
-            return self.rk4(y, t0, t1 - t0, idx) if common else self.rk4(y, t0a, h, idx)
+            return self.rk4(y, t0a, h, idx)
         t0, t1 = t0a, t1a
         out = np.empty_like(y)
         keep = ~split
@@ -412,10 +452,13 @@ def _step(engine: _Engine, ctrl: Controller, y0, t0: float, t1: float):
     ys, yout = y0, y1
     copied = False
     active = np.arange(n_members)
-    for _ in range(_MAX_EVENTS_PER_STEP):
+    for it in range(_MAX_EVENTS_PER_STEP):
         if active.size == 0:
             break
-        ya, y1a, tsa = ys[:, active], yout[:, active], ts[active]
+        if it == 0:  # every member, in order: no gathered copies
+            ya, y1a, tsa = ys, yout, ts.copy()
+        else:
+            ya, y1a, tsa = ys[:, active], yout[:, active], ts[active]
         if ctrl.has_times:
             tn = np.asarray(ctrl.next_time(tsa, active), dtype=float)
             timed = tn <= t1 + tol
@@ -545,6 +588,18 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
                           f"{t_max:g} s", stacklevel=2)
         return _after(prep, traj if keep else _last_sample(traj))
     engine = _Engine(prep, rudder)
+    # one floating-point state for the whole loop (entering one costs a small batch's step
+    # a few per cent): a member that blows up is flagged below, not warned about
+    with np.errstate(all="ignore"):
+        traj = _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max,
+                         on_divergence, recorder, keep)
+    return _after(prep, traj)
+
+
+def _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max, on_divergence,
+              recorder, keep):
+    """The output steps of :func:`integrate` on the batch engine."""
+    n_members, L = prep.batch_size, prep.L
     first = np.vstack((y, rudder.angle(0.0)[None]))
     store = [first]
     if recorder is not None:
@@ -555,11 +610,12 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
     t = 0.0
     done = controller.finished(0.0, y)
     finished = np.where(done, 0, -1)
+    lo, hi = 1e-3 * prep.U0, 5 * prep.U0
+    any_diverged = False
     for n in range(n_steps):
         t1 = (n + 1) * dt
-        with np.errstate(all="ignore"):
-            y1 = _step(engine, controller, y, t, t1)
-        bad = _blown_up(y1, prep.U0) & ~diverged
+        y1 = _step(engine, controller, y, t, t1)
+        bad = _blown_up(y1, prep.U0, lo, hi) & ~diverged
         if bad.any():
             last = store[-1]  # u, v, r, x, y, psi, delta at the last good time t
             if on_divergence == "raise":
@@ -568,6 +624,7 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
                     model, i, t1, np.concatenate(([t], last[:, i])), y1[:, i], prep.U0[i],
                     n_members))
             diverged |= bad
+            any_diverged = True
             t_div[bad] = t1
             before[bad, 0] = t
             before[bad, 1:] = last[:, bad].T
@@ -575,26 +632,32 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
             y1[:, bad] = y[:, bad]  # freeze; output NaN from here on
         y = y1
         t = t1
-        row = np.vstack((y, rudder.angle(t)[None]))
-        row[:, diverged] = np.nan
+        row = np.empty((7, n_members))
+        row[:6] = y
+        row[6] = rudder.angle(t)
+        if any_diverged:
+            row[:, diverged] = np.nan
         if recorder is not None:
             recorder.step(n + 1, n * dt, t, row)
         if keep:
             store.append(row)
         else:
             store[0] = row
-        done = controller.finished(t, y) | diverged
-        finished[done & (finished < 0)] = n + 1
-        if done.all():
-            break
+        done = controller.finished(t, y)
+        if any_diverged:
+            done = done | diverged
+        if done.any():
+            finished[done & (finished < 0)] = n + 1
+            if done.all():
+                break
     if not done.all() and not controller.open_ended:
         warnings.warn(f"{int((~done).sum())} of {n_members} runs did not complete the manoeuvre "
-                      f"within t_max = {t_max:g} s", stacklevel=2)
+                      f"within t_max = {t_max:g} s", stacklevel=3)  # integrate's caller
     times = np.arange(len(store)) * dt if keep else np.array([t])
     traj = _trajectory(np.stack(store), times, L, prep, controller, diverged, t_div, before,
                        after)
     traj.finished = finished if keep else np.where(finished >= 0, 0, -1)
-    return _after(prep, traj)
+    return traj
 
 
 def _after(prep: Prepared, traj: Trajectory) -> Trajectory:
@@ -751,10 +814,14 @@ def _last_sample(traj: Trajectory) -> Trajectory:
                       np.where(traj.finished >= 0, 0, -1), **cut)
 
 
-def _blown_up(y, U0):
+def _blown_up(y, U0, lo=None, hi=None):
+    """Members whose state ``y`` (6, k) is not finite, whose speed left 1e-3 U0 .. 5 U0
+    (``lo``, ``hi`` when the caller has them) or that go astern."""
     U = np.hypot(y[0], y[1])
+    lo = 1e-3 * U0 if lo is None else lo
+    hi = 5 * U0 if hi is None else hi
     with np.errstate(invalid="ignore"):
-        return ~np.isfinite(y).all(axis=0) | (U > 5 * U0) | (U < 1e-3 * U0) | (y[0] <= 0)
+        return ~np.isfinite(y).all(axis=0) | (U > hi) | (U < lo) | (y[0] <= 0)
 
 
 _STATE_NAMES = ("the surge velocity u", "the sway velocity v", "the yaw rate r")

@@ -390,6 +390,68 @@ def memory(toml: str, variant: str) -> dict:
 
 
 # ---------------------------------------------------------------------------------------
+# A/B against another source tree (the old code): the same records, alternated subprocesses
+def analysis_child(toml: str, variant: str, repeat: str) -> None:
+    """In a fresh process on whichever pmmkit is on the path: the records loaded once, then
+    ``analyse_runs`` on them ``repeat`` times (printed as JSON: every time, s)."""
+    from pmmkit.campaign import load_campaign
+    from pmmkit.derivatives import analyse_runs
+
+    try:  # (where the driver lived in older trees)
+        from pmmkit.derivatives.driver import analysis_options
+    except ImportError:
+        from pmmkit.study import analysis_options
+
+    warnings.simplefilter("ignore")
+    camp = load_campaign(toml)
+    pairs = [(r, r.load()) for r in camp.runs]
+    opts = analysis_options(camp, {"prefer_measured": False} if variant == "nominal" else {})
+    times = []
+    for _ in range(int(repeat)):
+        t0 = time.perf_counter()
+        res = analyse_runs(pairs, camp.ship, camp.condition, **opts)
+        times.append(time.perf_counter() - t0)
+        del res
+    print(json.dumps({"times": times}))
+
+
+def ab_analysis(toml: str, variant: str, trees: dict[str, str], rounds: int,
+                repeat: int) -> dict:
+    """Analysis time of each tree (name -> source directory) on the same records, in
+    subprocesses with PYTHONPATH to each tree, alternated ``rounds`` times (A B A B ...); per
+    round the best of ``repeat`` analyses. Returns per tree the per-round best times and the
+    per-round ratios to the first tree."""
+    per: dict[str, list[float]] = {k: [] for k in trees}
+    for _ in range(rounds):
+        for name, tree in trees.items():
+            env = dict(os.environ, PYTHONPATH=str(tree))
+            p = subprocess.run([sys.executable, __file__, "--_analysis", toml, variant,
+                                str(repeat)], capture_output=True, text=True, check=True,
+                               env=env, cwd=str(tree))
+            per[name].append(min(json.loads(p.stdout.strip().splitlines()[-1])["times"]))
+    first = next(iter(trees))
+    return {"times": per, "ratios": {k: [b / a for a, b in zip(per[first], v)]
+                                     for k, v in per.items()}}
+
+
+def ab_report(ab: dict, args) -> str:
+    names = list(args.trees)
+    lines = ["", f"A/B of the analysis alone (`analyse_runs` on the loaded records, CSV layout), "
+                 f"each tree in its own process, {args.ab_rounds} alternated rounds, per round "
+                 f"the best of {args.repeat}; the median of the rounds and of the per-round "
+                 f"ratios to `{names[0]}`:", "",
+             "| motion | " + " | ".join(f"{n} s" for n in names) + " | "
+             + " | ".join(f"{n} / {names[0]}" for n in names[1:]) + " |",
+             "|---|" + "---:|" * (2 * len(names) - 1)]
+    for v, r in ab.items():
+        med = {n: float(np.median(r["times"][n])) for n in names}
+        rat = {n: float(np.median(r["ratios"][n])) for n in names[1:]}
+        lines.append(f"| {v} | " + " | ".join(f"{med[n]:.3f}" for n in names) + " | "
+                     + " | ".join(f"{rat[n]:.2f}" for n in names[1:]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------------
 def machine() -> str:
     cpu = platform.processor() or platform.machine()
     with contextlib.suppress(OSError):
@@ -475,10 +537,19 @@ def main(argv=None) -> int:
     ap.add_argument("--regenerate", action="store_true")
     ap.add_argument("--results", default=str(RESULTS),
                     help="markdown file written (--quick: benchmarks/_work/results_quick.md)")
+    ap.add_argument("--ab", metavar="OLD_TREE",
+                    help="also time the analysis alone against the pmmkit source tree OLD_TREE "
+                         "(e.g. a git worktree of an older commit), alternated subprocesses")
+    ap.add_argument("--ab-only", action="store_true", help="only the A/B (with --ab)")
+    ap.add_argument("--ab-rounds", type=int, default=5)
     ap.add_argument("--_memory", nargs=3, help=argparse.SUPPRESS)
+    ap.add_argument("--_analysis", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args._memory:
         memory_child(*args._memory)
+        return 0
+    if args._analysis:
+        analysis_child(*args._analysis)
         return 0
     if args.quick:
         args.runs, args.samples, args.repeat = 12, 20_000, 1
@@ -488,7 +559,16 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     tomls = generate(work, args.runs, args.samples, args.waves, force=args.regenerate)
     print(f"campaign in {work} ({time.perf_counter() - t0:.1f} s)", flush=True)
-    results, mem = [], {}
+    results, mem, ab = [], {}, {}
+    if args.ab:
+        args.trees = {"old": str(Path(args.ab).resolve()), "new": str(HERE.parent)}
+        for v in ("measured", "nominal"):
+            ab[v] = ab_analysis(tomls["csv"], v, args.trees, args.ab_rounds, args.repeat)
+            print("A/B", v, json.dumps(ab[v]), flush=True)
+        if args.ab_only:
+            text = ab_report(ab, args)
+            print(text)
+            return 0
     for layout in args.layouts.split(","):
         variants = ["measured", "nominal"] if layout == "csv" else ["nominal"]
         r = time_layout(tomls[layout], layout, variants, args.repeat)
@@ -498,7 +578,7 @@ def main(argv=None) -> int:
             for v in variants:
                 mem[(layout, v)] = memory(tomls[layout], v)
                 print(layout, v, json.dumps(mem[(layout, v)]), flush=True)
-    text = report(results, mem, args)
+    text = report(results, mem, args) + (ab_report(ab, args) if ab else "")
     print(text)
     Path(args.results).write_text(text)
     return 0

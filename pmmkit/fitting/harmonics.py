@@ -30,6 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pmmkit.errors import InputError
+from pmmkit.fitting._order import percentile_upper_bound
 from pmmkit.fitting._rows import matmul_cols, slice_grams_t
 from pmmkit.fitting.cyclefit import LinearFit, _solve_gram, fit_rows, trapezoid_weights
 
@@ -121,7 +122,12 @@ def analysis_window(t: np.ndarray, omega: float, *, skip_periods: float = 1.0,
     if len(t) > 1:
         # a period the samples cannot resolve (omega or period mistyped, or in other units)
         # would also make a window of billions of cycles
-        dt = float(np.median(np.diff(t)))
+        steps = np.diff(t)
+        # (a proven upper bound of the median step settles it without the median's partition)
+        if not T >= MIN_SAMPLES_PER_PERIOD * percentile_upper_bound(steps, 50.0, 10.0):
+            dt = float(np.median(steps))
+        else:
+            dt = 0.0
         if T < MIN_SAMPLES_PER_PERIOD * dt:
             raise InputError(f"{pre}{T / dt:.3g} samples per PMM period: the period T = 2 pi / "
                              f"omega = {T:.4g} s is shorter than {MIN_SAMPLES_PER_PERIOD} time "

@@ -19,11 +19,13 @@ The rules are deliberately coarse: they catch what cannot be data and leave ever
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from pmmkit.errors import InputError
+from pmmkit.fitting._order import percentile_lower_bound, percentile_upper_bound
 
 __all__ = ["Screen", "screen_window", "find_holes", "OUTLIER_FACTOR", "HOLE_FACTOR"]
 
@@ -91,6 +93,16 @@ def screen_window(t: np.ndarray, channels: dict, *, where: str,
     out = Screen()
     if t.size < 3:
         return out
+    fast = {name: _clean(np.asarray(x, dtype=float)) for name, x in channels.items()}
+    if all(v is not None for v in fast.values()):
+        # (the usual record: every sample finite and none an outlier, proven without sorting)
+        for name in forces:
+            if name in fast:
+                mn, mx = fast[name]
+                if mn == mx and (mn == 0 or name in oscillating):
+                    out.dead += (name,)
+                    out.warnings.append(_dead_message(where, name, float(channels[name][0])))
+        return out
     keep = np.ones(t.size, dtype=bool)
     for name, x in channels.items():
         x = np.asarray(x, dtype=float)
@@ -129,13 +141,42 @@ def screen_window(t: np.ndarray, channels: dict, *, where: str,
         x = np.asarray(channels[name], dtype=float)[keep]
         if x.size and np.all(x == x[0]) and (x[0] == 0 or name in oscillating):
             out.dead += (name,)
-            out.warnings.append(
-                f"{where}: channel {name} is constant ({x[0]:.6g} {_UNITS.get(name, '')}) over "
-                f"the whole analysis window: not logged, or a dead sensor? Its derivatives are "
-                "refused; the other channels are analysed")
+            out.warnings.append(_dead_message(where, name, x[0]))
     if not keep.all():
         out.keep = keep
     return out
+
+
+def _dead_message(where: str, name: str, value: float) -> str:
+    return (f"{where}: channel {name} is constant ({value:.6g} {_UNITS.get(name, '')}) over "
+            f"the whole analysis window: not logged, or a dead sensor? Its derivatives are "
+            "refused; the other channels are analysed")
+
+
+def _clean(x: np.ndarray) -> tuple[float, float] | None:
+    """(min, max) of a channel proven to hold no gross outlier, no non-finite sample and no
+    magnitude beyond MAX_VALUE, so that :func:`screen_window` would keep every sample of it;
+    None when that is not proven (the exact percentiles then decide).
+
+    No sample is farther from the median than max - min, and the spread P99 - P1 is at least
+    (a lower bound of P99) - (an upper bound of P1) (:mod:`pmmkit.fitting._order`): when
+    max - min is within OUTLIER_FACTOR times that, no sample exceeds OUTLIER_FACTOR times the
+    spread (rounding is monotone, so the comparison holds in floating point too).
+    """
+    if x.size == 0:
+        return None
+    mn, mx = float(x.min()), float(x.max())
+    if not (math.isfinite(mn) and math.isfinite(mx)):  # (a NaN makes both NaN)
+        return None
+    if max(abs(mn), abs(mx)) > MAX_VALUE:
+        return None
+    if mn == mx:  # constant: nothing is away from the median
+        return mn, mx
+    hi = percentile_lower_bound(x, 99.0, 0.5)
+    lo = percentile_upper_bound(x, 1.0, 0.5)
+    if not hi > lo:
+        return None
+    return (mn, mx) if mx - mn <= OUTLIER_FACTOR * (hi - lo) else None
 
 
 def find_holes(t: np.ndarray, *, where: str, unit: str = "s") -> list[str]:
@@ -154,6 +195,11 @@ def find_holes(t: np.ndarray, *, where: str, unit: str = "s") -> list[str]:
     if t.size < 4:
         return []
     dt = np.diff(t)
+    # no step longer than HOLE_FACTOR times a proven lower bound of the median step: no hole
+    # (without the partition of every step that the median itself needs)
+    low = percentile_lower_bound(dt, 50.0, 10.0)
+    if low > 0 and float(dt.max()) <= HOLE_FACTOR * low:
+        return []
     typical = float(np.median(dt))
     cand = np.flatnonzero(dt > HOLE_FACTOR * typical)
     if not cand.size:

@@ -57,11 +57,12 @@ from pmmkit.derivatives.regression import (CROSS_RUN_COND_LIMIT, _welch, fit_lin
                                            weighted_mean)
 from pmmkit.derivatives.results import Derivative, Refusal, RunResult
 from pmmkit.derivatives.runs import PreparedRun
-from pmmkit.derivatives.speed_scaling import TOTAL_SPEED_METHOD, scale_columns, speed_ratio
+from pmmkit.derivatives.speed_scaling import (TOTAL_SPEED_METHOD, scale_columns, speed_exponent,
+                                              speed_ratio)
 from pmmkit.derivatives.table import DerivativeTable
 from pmmkit.derivatives.timedomain import joint_fit
 from pmmkit.errors import InputError, PmmkitWarning
-from pmmkit.fitting._rows import cols_dot
+from pmmkit.fitting._rows import cols_dot, cross_cols
 from pmmkit.fitting.cyclefit import LinearFit, _solve_gram, fit_rows
 from pmmkit.fitting.harmonics import (DEFAULT_HARMONICS, Window, fit_harmonics,
                                       harmonic_coefficients, harmonic_names)
@@ -202,25 +203,36 @@ def _time_domain_design(kind: str, channel: str, s: dict, speed: np.ndarray | No
     return names, scale_columns(names, cols, speed)
 
 
-def _carriage_design(kind: str, channel: str, s: dict):
-    one = np.ones_like(s["v"])
+def _carriage_design(kind: str, channel: str, s: dict, cache: dict | None = None):
+    """(names, columns) of the run model of a channel on the prime states ``s``; the products
+    (1, v'^2, r'^3 ...) are kept in ``cache`` (a dict for the states of one run) when given."""
+    c = {} if cache is None else cache
+
+    def get(key, make):
+        if key not in c:
+            c[key] = make()
+        return c[key]
+
+    one = get("one", lambda: np.ones_like(s["v"]))
     F = channel
     if kind == "pure_sway":
         v = s["v"]
-        v2 = v * v
+        v2 = get("v2", lambda: v * v)
         if F == "X":
-            return ["X0", "Xvv", "Xvvvv"], [one, v2, v2 * v2]
-        return [f"{F}0", f"{F}v", f"{F}vdot", f"{F}vvv"], [one, v, s["vdot"], v2 * v]
+            return ["X0", "Xvv", "Xvvvv"], [one, v2, get("v4", lambda: v2 * v2)]
+        return ([f"{F}0", f"{F}v", f"{F}vdot", f"{F}vvv"],
+                [one, v, s["vdot"], get("v3", lambda: v2 * v)])
     r = s["r"]
-    r2 = r * r
+    r2 = get("r2", lambda: r * r)
     if kind == "pure_yaw":
         if F == "X":
             return ["X0", "Xrr"], [one, r2]
-        return [f"{F}0", f"{F}r", f"{F}rdot", f"{F}rrr"], [one, r, s["rdot"], r2 * r]
+        return ([f"{F}0", f"{F}r", f"{F}rdot", f"{F}rrr"],
+                [one, r, s["rdot"], get("r3", lambda: r2 * r)])
     if F == "X":
         return ["X_0", "X_r", "X_rr"], [one, r, r2]
     return ([f"{F}_0", f"{F}_r", f"{F}_rdot", f"{F}_rr", f"{F}_rrr"],
-            [one, r, s["rdot"], r2, r2 * r])
+            [one, r, s["rdot"], r2, get("r3", lambda: r2 * r)])
 
 
 # -- harmonic-domain least squares ---------------------------------------------------------
@@ -271,13 +283,30 @@ def _period_projector(n_harm: int, n: int = HARMONIC_LS_SAMPLES):
 
 
 def _design_from_states(kind: str, states: dict, project, with_x: bool = True,
-                        speed: np.ndarray | None = None) -> dict:
+                        speed: np.ndarray | None = None, cache: dict | None = None) -> dict:
     """Channel -> (run-coefficient names, Phi) from the prime states of the motion (with
     ``speed`` = V/U: in the total-speed normalisation)."""
     out = {}
-    for ch in (("X", "Y") if with_x else ("Y",)):
-        names, cols = _time_domain_design(kind, ch, states, speed)
-        out[ch] = (names, np.column_stack([project(c) for c in cols]))
+    chans = ("X", "Y") if with_x else ("Y",)
+    many = getattr(project, "many", None)
+    if many is None:
+        for ch in chans:
+            names, cols = _time_domain_design(kind, ch, states, speed)
+            out[ch] = (names, np.column_stack([project(c) for c in cols]))
+    else:  # every regressor of every channel in one product (a column shared once)
+        terms, index, where = [], {}, {}
+        for ch in chans:
+            names, cols = _carriage_design(kind, ch, states, cache)
+            for n, c in zip(names, cols):
+                key = (id(c), speed_exponent(n) if speed is not None else 0)
+                if key not in index:
+                    index[key] = len(terms)
+                    terms.append((c, key[1]))
+                where.setdefault(ch, (names, []))[1].append(index[key])
+        Phi_all = many(terms, speed)
+        for ch in chans:
+            names, idx = where[ch]
+            out[ch] = (names, Phi_all[:, idx])
     names, Phi = out["Y"]
     out["N"] = ([_rename(n, "Y", "N") for n in names], Phi)
     return out
@@ -463,8 +492,9 @@ def analyse_pmm_run(prep: PreparedRun, *, n_harmonics: int = DEFAULT_HARMONICS,
     for ch in ("X", "Y", "N"):
         coefs[ch], fits[ch] = fourier[ch], harm[ch]
     td_fit = None
+    products: dict = {}  # the run model's columns on this run's states, computed once
     if use_td:
-        td_fit = _TimeDomainFit(prep, win, H, w, pre)
+        td_fit = _TimeDomainFit(prep, win, H, w, pre, products)
         td_coefs, td_fits = td_fit()
         coefs.update(td_coefs)
         fits.update(td_fits)
@@ -474,7 +504,7 @@ def analyse_pmm_run(prep: PreparedRun, *, n_harmonics: int = DEFAULT_HARMONICS,
     # harmonics of the actual regressors (measured or nominal motion) over the window
     project = _projector(prep, win, G_h, H, w, _n_harm(harm["Y"]))
     design = _design_from_states(kind, prep.motion.prime(prep.L, prep.U), project,
-                                 with_x=False)
+                                 with_x=False, cache=products)
     first, share = first_harmonic_estimates(kind, harm, design, prep.q, prep.L, f"{pre}: ")
     result = RunResult(label=prep.label, kind=kind, U=prep.U, omega=prep.omega,
                        method="time_domain" if use_td else "fourier", window=prep.window,
@@ -482,7 +512,7 @@ def analyse_pmm_run(prep: PreparedRun, *, n_harmonics: int = DEFAULT_HARMONICS,
                        harmonics=harm, motion_source=prep.motion.source, L=prep.L,
                        notes=notes, first_harmonic=first, cubic_share=share)
     try:
-        result.total_speed = _total_speed_run(prep, result, td_fit, project)
+        result.total_speed = _total_speed_run(prep, result, td_fit, project, products)
     except InputError as exc:  # (the carriage estimates stand; the kind says why it has none)
         result.notes.append(f"total-speed normalisation not estimated: {exc.reason}")
     return result
@@ -512,8 +542,10 @@ class _TimeDomainFit:
     with a speed ratio V/U (total-speed columns) or None (carriage), gives per channel the
     run coefficients and the fit."""
 
-    def __init__(self, prep: PreparedRun, win: Window, H, w, pre: str):
+    def __init__(self, prep: PreparedRun, win: Window, H, w, pre: str,
+                 cache: dict | None = None):
         self.prep, self.pre = prep, pre
+        self.cache = {} if cache is None else cache  # (the run model's products)
         # the wave sinusoids are the last rows of the harmonic regressors
         self.n_wave = 2 * len(prep.extra)
         if H.shape[1] == prep.t.size:
@@ -533,12 +565,20 @@ class _TimeDomainFit:
         coefs, fits = {}, {}
         # Y and N share the force model's regressors: one fit of both channels
         for chs in (("X",), ("Y", "N")):
-            names, cols = _time_domain_design(prep.kind, chs[0],
-                                              prep.motion.prime(prep.L, prep.U), speed)
+            names, cols = _carriage_design(prep.kind, chs[0], prep.motion.prime(prep.L, prep.U),
+                                           self.cache)
             p = len(cols) + n_wave
             rows = np.empty((p + len(chs), prep.t.size))
-            for i, col in enumerate(cols):
-                rows[i] = col
+            powers: dict = {0: None}
+            for i, (n, col) in enumerate(zip(names, cols)):
+                # the total-speed columns (scale_columns) written in place
+                k = speed_exponent(n) if speed is not None else 0
+                if k == 0:
+                    rows[i] = col
+                    continue
+                if k not in powers:
+                    powers[k] = speed ** k
+                np.multiply(col, powers[k], out=rows[i])
             rows[len(cols):p] = self.wave_rows
             for i, ch in enumerate(chs):
                 rows[p + i] = self.Fprime[ch]
@@ -555,6 +595,10 @@ class _TimeDomainFit:
         return coefs, fits
 
 
+#: Samples per block of the projections of regressors on the harmonics.
+_PROJECTION_BLOCK = 4096
+
+
 def _projector(prep: PreparedRun, win: Window, G_h, H, w, K: int):
     """y (on the prepared samples) -> its least-squares mean and harmonics 1..K over the
     window, on the harmonic fit's own regressors when it had the window's samples."""
@@ -562,6 +606,44 @@ def _projector(prep: PreparedRun, win: Window, G_h, H, w, K: int):
     if H.shape[1] == prep.t[sl].size:
         def project(y):
             return _harmonic_projection(G_h, H, w, np.broadcast_to(y, prep.t.shape)[sl], K)
+
+        def many(terms, speed=None):
+            # columns c (V/U)^k of (c, k) in ``terms``: the weights times (V/U)^k once per k
+            p = 1 + 2 * K
+            n = H.shape[1]
+            cols = [np.broadcast_to(c, prep.t.shape)[sl] for c, _ in terms]
+            ks = sorted({k for _, k in terms} - {0})
+            sp = speed[sl] if ks else None
+            # by blocks of samples in small buffers that stay in cache (a full-length array
+            # per column costs more in fresh pages than in arithmetic)
+            b = _PROJECTION_BLOCK
+            W = np.empty((len(terms), b))
+            wk = {k: np.empty(b) for k in ks}
+            rhs = np.zeros((p, len(terms)))
+            for a in range(0, n, b):
+                e = min(a + b, n)
+                m = e - a
+                wk[0] = w[a:e]
+                for k in ks:
+                    np.multiply(sp[a:e] ** k, w[a:e], out=wk[k][:m])
+                for i, (c, (_, k)) in enumerate(zip(cols, terms)):
+                    np.multiply(c[a:e], wk[k][:m], out=W[i, :m])
+                rhs += H[:p, a:e] @ W[:, :m].T
+
+            def design():
+                sw = np.sqrt(w)
+                cols = [np.broadcast_to(c, prep.t.shape)[sl] * (1.0 if k == 0 else
+                                                                 speed[sl] ** k)
+                        for c, k in terms]
+                return (H[:p] * sw).T, np.column_stack(cols) * sw[:, None]
+
+            coef = _solve_gram(G_h[:p, :p], rhs, design)[0]
+            if coef is None:
+                raise InputError("the motion cannot be represented by harmonics over the "
+                                 "window")
+            return coef
+
+        project.many = many
         return project
     # (the window holds every prepared sample, but be safe)
     def project(y):
@@ -571,7 +653,8 @@ def _projector(prep: PreparedRun, win: Window, G_h, H, w, K: int):
     return project
 
 
-def _total_speed_run(prep: PreparedRun, res: RunResult, td_fit, project) -> RunResult:
+def _total_speed_run(prep: PreparedRun, res: RunResult, td_fit, project,
+                     products: dict | None = None) -> RunResult:
     """The run's coefficients in the total-speed normalisation (:mod:`.total_speed`).
 
     The same fits as the carriage ones with every regressor times (V/U)^k, V/U from the u, v
@@ -586,11 +669,12 @@ def _total_speed_run(prep: PreparedRun, res: RunResult, td_fit, project) -> RunR
     what = f"run {prep.label!r} ({kind}), total-speed normalisation: "
     if td_fit is not None:
         coefs, fits = td_fit(speed, " (total-speed normalisation)")
-    else:
-        design = _design_from_states(kind, states, project, speed=speed)
+        design = _design_from_states(kind, states, project, with_x=False, speed=speed,
+                                     cache=products)
+    else:  # (its Y and N design serves the first-harmonic estimates too)
+        design = _design_from_states(kind, states, project, speed=speed, cache=products)
         coefs = harmonic_ls_run_coefficients(kind, res.harmonics, design, prep.q, prep.L, what)
         fits = dict(res.harmonics)
-    design = _design_from_states(kind, states, project, with_x=False, speed=speed)
     first, share = first_harmonic_estimates(kind, res.harmonics, design, prep.q, prep.L, what)
     st = dict(res.states)
     # v0 of yaw with drift as the model's v/V (on a tangent drive v/U is not constant)

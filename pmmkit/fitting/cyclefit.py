@@ -148,18 +148,43 @@ class CoefficientEstimate:
         """Number of cycles fitted separately (0 when the per-cycle fits are unavailable)."""
         return 0 if self.cycle_params is None else int(self.cycle_params.shape[0])
 
+    def _errors(self) -> dict:
+        """The standard errors and their choice, computed once for the current ``cov_hac``,
+        ``cycle_params``, ``white`` and ``dof_hac`` (the combination of many runs reads them
+        again and again; a new array or value there computes them anew)."""
+        # (the arrays themselves are held and compared by identity: an id could be reused)
+        key = (self.cov_hac, self.cycle_params, self.white, self.dof_hac, self.params.size)
+        cache = self.__dict__.get("_errors_cache")
+        if cache is not None and all(a is b or (i >= 2 and a == b)
+                                     for i, (a, b) in enumerate(zip(cache[0], key))):
+            return cache[1]
+        hac = np.sqrt(np.clip(np.diag(self.cov_hac), 0.0, None))
+        if self.cycle_params is None:
+            cyc = np.full(self.params.size, np.nan)
+        else:
+            cyc = self.cycle_params.std(axis=0, ddof=1) / math.sqrt(self.cycle_params.shape[0])
+        if self.white and self.n_cycles >= 2:
+            crit = float(stats.f.ppf(1.0 - WHITE_ALPHA, self.dof_cycle, max(self.dof_hac, 1.0)))
+            use_cycle = np.isfinite(cyc) & ~(cyc ** 2 <= crit * hac ** 2)
+        else:  # (a HAC SE that is not finite gives way to a finite per-cycle one)
+            use_cycle = np.isfinite(cyc) & ~(cyc <= hac)
+        out = {"hac": hac, "cycle": cyc, "source": np.where(use_cycle, "cycle", "hac"),
+               "std_error": np.where(use_cycle, cyc, hac),
+               "dof": np.where(use_cycle, self.dof_cycle, self.dof_hac)}
+        for v in out.values():
+            v.flags.writeable = False  # (shared by every read)
+        self.__dict__["_errors_cache"] = (key, out)
+        return out
+
     @property
     def se_hac(self) -> np.ndarray:
         """HAC (Newey-West) standard errors."""
-        return np.sqrt(np.clip(np.diag(self.cov_hac), 0.0, None))
+        return self._errors()["hac"].copy()
 
     @property
     def se_cycle(self) -> np.ndarray:
         """Per-cycle standard errors std(cycle estimates)/sqrt(n_cycles) (nan if unavailable)."""
-        if self.cycle_params is None:
-            return np.full(self.params.size, np.nan)
-        nc = self.cycle_params.shape[0]
-        return self.cycle_params.std(axis=0, ddof=1) / math.sqrt(nc)
+        return self._errors()["cycle"].copy()
 
     @property
     def dof_cycle(self) -> float:
@@ -174,26 +199,19 @@ class CoefficientEstimate:
         unless se_cycle^2 / se_hac^2 exceeds the (1 - WHITE_ALPHA) quantile of
         F(n_cycles - 1, dof_hac).
         """
-        cyc = self.se_cycle
-        hac = self.se_hac
-        if self.white and self.n_cycles >= 2:
-            crit = float(stats.f.ppf(1.0 - WHITE_ALPHA, self.dof_cycle, max(self.dof_hac, 1.0)))
-            use_cycle = np.isfinite(cyc) & ~(cyc ** 2 <= crit * hac ** 2)
-        else:  # (a HAC SE that is not finite gives way to a finite per-cycle one)
-            use_cycle = np.isfinite(cyc) & ~(cyc <= hac)
-        return np.where(use_cycle, "cycle", "hac")
+        return self._errors()["source"].copy()
 
     @property
     def std_error(self) -> np.ndarray:
         """The standard error used: HAC or per-cycle as :attr:`se_source` says."""
-        return np.where(self.se_source == "cycle", self.se_cycle, self.se_hac)
+        return self._errors()["std_error"].copy()
 
     bse = std_error  # statsmodels spelling
 
     @property
     def dof(self) -> np.ndarray:
         """Degrees of freedom of :attr:`std_error`, coefficient by coefficient."""
-        return np.where(self.se_source == "cycle", self.dof_cycle, self.dof_hac)
+        return self._errors()["dof"].copy()
 
     @property
     def covariance(self) -> np.ndarray:
@@ -239,7 +257,7 @@ class CoefficientEstimate:
 
     def error(self, name: str) -> float:
         """Conservative standard error of one coefficient."""
-        return float(self.std_error[self._index(name)])
+        return float(self._errors()["std_error"][self._index(name)])
 
     # -- statsmodels-style views ---------------------------------------------------------
     def conf_int(self, alpha: float = 0.05) -> pd.DataFrame:

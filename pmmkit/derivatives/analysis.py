@@ -72,7 +72,6 @@ def _analyse_one(run, record, ship: Ship, condition, opts: dict):
         if prep.kind == "yaw_drift" and res.method == "time_domain":
             _run_rows(prep)  # the joint fit's per-run rows, built here in parallel
             _run_rows(prep, total_speed=True)  # (and those of the total-speed fit)
-            prep.motion.__dict__.pop("_prime_cache", None)  # in the rows now
     else:
         res = analyse_static_run(prep)
     # only the yaw-drift runs need their prepared samples later (the joint fit): the others
@@ -80,7 +79,43 @@ def _analyse_one(run, record, ship: Ship, condition, opts: dict):
     for ch in prep.dead_channels:
         res.notes.append(f"channel {ch} constant over the window (not logged?): its "
                          "derivatives refused")
-    return (prep if prep.kind == "yaw_drift" else None), res, msgs, prep.dead_channels
+    keep = None
+    if prep.kind == "yaw_drift":
+        # a Fourier run's samples are needed only if another yaw-drift run is fitted in the
+        # time domain (the joint fit takes every run): prepared again then, not kept
+        keep = (_RowsOnly(prep) if res.method == "time_domain"
+                else _Reprepare(run, record, ship, condition, opts))
+    return keep, res, msgs, prep.dead_channels
+
+
+class _RowsOnly:
+    """A time-domain yaw-drift run as the joint fit takes it: its label and its regressor
+    rows in both normalisations (:func:`pmmkit.derivatives.timedomain._run_rows`, built), not
+    the samples, forces and motion they were built from (freed with the run)."""
+
+    def __init__(self, prep):
+        self.label, self.kind = prep.label, prep.kind
+        self._joint_rows = prep.__dict__["_joint_rows"]
+
+
+class _Reprepare:
+    """A yaw-drift run's :func:`prepare_run` done again when called (the same samples, forces
+    and motion as the first time: the preparation is deterministic)."""
+
+    def __init__(self, run, record, ship, condition, opts):
+        self.args = (run, record, ship, condition, opts)
+
+    def __call__(self):
+        run, record, ship, condition, opts = self.args
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # (said the first time)
+            prep = prepare_run(run, record, ship, condition,
+                               prefer_measured=opts["prefer_measured"],
+                               yaw_mechanism=opts["yaw_mechanism"],
+                               n_wave_harmonics=opts["n_wave_harmonics"])
+            if opts.get("force_offset") is not None:
+                opts["force_offset"](prep)
+        return prep
 
 
 def analysis_threads() -> int:
@@ -238,6 +273,10 @@ def assemble_runs(each: list, given: list, ship: Ship, condition, opts: dict, *,
         analysed.append(res)
         if dead_channels:
             dead[res.label] = dead_channels
+    if any(isinstance(p, _Reprepare) for p in yaw_drift_preps):
+        # the Fourier runs' samples only where a time-domain run makes a joint fit
+        if any(r.kind == "yaw_drift" and r.method == "time_domain" for r in analysed):
+            yaw_drift_preps = [p() if isinstance(p, _Reprepare) else p for p in yaw_drift_preps]
     labels = [r.label for r in analysed + given]
     for i, lab in enumerate(labels):
         if labels.index(lab) != i:

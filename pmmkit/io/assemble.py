@@ -216,12 +216,14 @@ def _line_finder(seg: Segment):
     if seg.lines is None:
         return None
     times = seg.time
+    # (the times, rows and line source only: not the segment's channels)
+    where = Segment(file=seg.file, time=times, channels={}, lines=seg.lines, rows=seg.rows)
 
     def line_at(t: float) -> int | None:
         i = int(np.clip(np.searchsorted(times, t), 0, times.size - 1))
         if i > 0 and abs(times[i - 1] - t) < abs(times[i] - t):
             i -= 1
-        return _line(seg, i)
+        return _line(where, i)
     return line_at
 
 

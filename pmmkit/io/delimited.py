@@ -119,13 +119,14 @@ def load_table(table: TextTable, *, specs: dict[str, ChannelSpec], layout: str,
     n = si["time"].size
     bounds = [0] + list(table.segment_rows) + [n]
     segments = []
+    lines = table.lines_later() if len(bounds) == 2 else table.row_lines
     for k in range(len(bounds) - 1):
         a, b = bounds[k], bounds[k + 1]
         label = Path(file).name if len(bounds) == 2 else \
             f"{Path(file).name} (part {k + 1}, from line {int(table.row_lines()[a])})"
         segments.append(Segment(file=file, time=si["time"][a:b],
                                 channels={q: v[a:b] for q, v in si.items() if q != "time"},
-                                lines=table.row_lines, label=label,
+                                lines=lines, label=label,
                                 rows=None if a == 0 else np.arange(a, b)))
     tu = parse_unit(units["time"]) if units.get("time") else None
     return build_record(segments, file=file, layout=layout, columns=columns,

@@ -253,7 +253,7 @@ def parse_dat(path: Path, *, kind: str) -> DatFile:
     table = TextTable(file=file, names=names, units=None, delimiter=None, decimal=".",
                       header_line=first)
     # vectors in parentheses (v1806-v2112): blanked, same length (offsets, lines unchanged)
-    table._buf = buf.translate(_PAREN) if buf.find(b"(", body_off) >= 0 else buf
+    table._buf = _paren_blanked(buf, body_off)
     table._body_offset = body_off
     # "# Time" header lines after the data began: files concatenated after a restart.
     later = []
@@ -279,8 +279,14 @@ def parse_dat(path: Path, *, kind: str) -> DatFile:
         if table.segment_rows:
             table.segment_rows = [r // 2 for r in table.segment_rows]
     else:
-        table_lines = table.row_lines
+        # (the file's text is not kept with the record: read again if a line is asked for)
+        table_lines = table.lines_later(lambda: _paren_blanked(read_bytes(path), body_off))
     return DatFile(file, layout, cols, cofr, table_lines, table.segment_rows, notes, values)
+
+
+def _paren_blanked(buf: bytes, body_off: int) -> bytes:
+    """The text with the parentheses of vectors blanked when the data hold any."""
+    return buf.translate(_PAREN) if buf.find(b"(", body_off) >= 0 else buf
 
 
 def _as_float(name: str) -> float | None:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import csv
 import re
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -432,6 +433,47 @@ class TextTable:
         if self._row_lines is None:
             self._data_line_offsets()
         return self._row_lines
+
+    def lines_later(self, reread: Callable[[], bytes] | None = None
+                    ) -> Callable[[], np.ndarray]:
+        """:meth:`row_lines` as a callable that holds no text of the file.
+
+        A loaded record keeps this to name the line of a sample in a message (rare); holding
+        the table itself would keep the whole file text with every record (the size of the
+        file, more than its samples). The text is read again when a line is asked for:
+        ``reread()`` (default: the file, by :func:`read_bytes`), which must give the same
+        bytes as the table was built from (a file changed since gives no line numbers). A
+        table whose lines are known already, or that was not read from a regular file,
+        answers as :meth:`row_lines` does.
+        """
+        if self._row_lines is not None:
+            known = self._row_lines
+            return lambda: known
+        if reread is None:
+            if not Path(self.file).is_file():
+                return self.row_lines
+            file = self.file
+            reread = lambda: read_bytes(file)  # noqa: E731
+        size, off, skips = len(self._buf), self._body_offset, self._skip_offsets
+        cache: list = []
+
+        def lines() -> np.ndarray:
+            if not cache:
+                try:
+                    buf = reread()
+                except InputError:
+                    buf = b""
+                if len(buf) != size:  # (not the text the table was read from)
+                    cache.append(np.zeros(0, dtype=np.int64))
+                else:
+                    starts, kind = line_classes(buf)
+                    keep = (starts >= off) & (kind == 2)
+                    if skips.size:
+                        keep &= ~np.isin(starts, skips)
+                    cache.append(np.flatnonzero(keep) + 1)
+            return cache[0]
+
+        return lines
 
     # -- parsing -----------------------------------------------------------------------
     def _prepared_body(self) -> bytes:

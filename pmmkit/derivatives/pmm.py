@@ -62,7 +62,7 @@ from pmmkit.derivatives.speed_scaling import (TOTAL_SPEED_METHOD, scale_columns,
 from pmmkit.derivatives.table import DerivativeTable
 from pmmkit.derivatives.timedomain import joint_fit
 from pmmkit.errors import InputError, PmmkitWarning
-from pmmkit.fitting._rows import cols_dot, cross_cols
+from pmmkit.fitting._rows import cols_dot
 from pmmkit.fitting.cyclefit import LinearFit, _solve_gram, fit_rows
 from pmmkit.fitting.harmonics import (DEFAULT_HARMONICS, Window, fit_harmonics,
                                       harmonic_coefficients, harmonic_names)

@@ -31,7 +31,7 @@ from pmmkit.fitting.cyclefit import (COND_LIMIT, CoefficientEstimate, cycle_slic
 from pmmkit.derivatives.regression import CROSS_RUN_COND_LIMIT, fit_links
 from pmmkit.derivatives.results import Derivative, Refusal
 from pmmkit.derivatives.runs import PreparedRun
-from pmmkit.derivatives.speed_scaling import scale_columns, speed_ratio
+from pmmkit.derivatives.speed_scaling import speed_exponent, speed_ratio
 
 __all__ = ["joint_fit", "yaw_drift_terms"]
 
@@ -84,7 +84,12 @@ class _RunRows:
     over the samples for all channels).
     """
 
-    def __init__(self, prep: PreparedRun, total_speed: bool = False):
+    def __init__(self, prep: PreparedRun, total_speed: bool = False,
+                 carriage: "_RunRows | None" = None):
+        if total_speed:
+            self._total_of(carriage if carriage is not None else _RunRows(prep),
+                           speed_ratio(prep.motion, prep.U))
+            return
         s = prep.motion.prime(prep.L, prep.U)
         F = prep.prime_forces()
         funcs: dict[str, object] = {}
@@ -96,23 +101,49 @@ class _RunRows:
         n = prep.t.size
         k = len(keys) + 2 * len(waves) + 3
         R = np.empty((k, n))
-        # total speed: each term's column times (V/U)^k (the models' normalisation)
-        speed = speed_ratio(prep.motion, prep.U) if total_speed else None
         for i, key in enumerate(keys):
             name, f = funcs[key]
-            R[i] = scale_columns([name], [f(s)], speed)[0]
+            R[i] = f(s)
         for j, W in enumerate(waves):
             np.cos(W * prep.t, out=R[len(keys) + 2 * j])
             np.sin(W * prep.t, out=R[len(keys) + 2 * j + 1])
         for i, ch in enumerate(("X", "Y", "N")):
             R[k - 3 + i] = F[ch]
+        self.names = [funcs[key][0] for key in keys]
         self.index = {key: i for i, key in enumerate(keys)}
         self.wave_rows = list(range(len(keys), len(keys) + 2 * len(waves)))
         self.force_row = {ch: k - 3 + i for i, ch in enumerate(("X", "Y", "N"))}
         self.R = R
+        self.speed = None
+        self.power: dict[int, int] = {}
         self.w = trapezoid_weights(prep.t, *prep.window)
         self.slices = cycle_slices(prep.t, prep.edges)
         self.Gk = slice_grams_t(R, self.w, [sl.start for sl in self.slices] + [n])
+
+    def _total_of(self, base: "_RunRows", speed: np.ndarray) -> None:
+        """The total-speed rows: each term's row of ``base`` times (V/U)^k (the models'
+        normalisation), kept as ``base``'s rows and V/U (scaled when taken, :meth:`take`);
+        their Grams from the scaled rows, built once here."""
+        self.names, self.index = base.names, base.index
+        self.wave_rows, self.force_row = base.wave_rows, base.force_row
+        self.R, self.speed, self.w, self.slices = base.R, speed, base.w, base.slices
+        self.power = {i: k for i, k in enumerate(speed_exponent(nm) for nm in self.names)
+                      if k != 0}
+        self.Gk = slice_grams_t(self.take(range(self.R.shape[0])), self.w,
+                                [sl.start for sl in self.slices] + [self.R.shape[1]])
+
+    def take(self, rows) -> np.ndarray:
+        """The rows ``rows`` (indices) as a new array (p, n), in this normalisation."""
+        rows = list(rows)
+        X = self.R[rows]
+        powers: dict[int, np.ndarray] = {}
+        for j, i in enumerate(rows):
+            k = self.power.get(i, 0)
+            if k:
+                if k not in powers:
+                    powers[k] = self.speed ** k
+                X[j] *= powers[k]
+        return X
 
 
 def _term_key(name: str) -> str:
@@ -124,7 +155,8 @@ def _term_key(name: str) -> str:
 def _run_rows(prep: PreparedRun, total_speed: bool = False) -> _RunRows:
     cache = prep.__dict__.setdefault("_joint_rows", {})
     if total_speed not in cache:
-        cache[total_speed] = _RunRows(prep, total_speed)
+        cache[total_speed] = _RunRows(prep, total_speed,
+                                      _run_rows(prep) if total_speed else None)
     return cache[total_speed]
 
 
@@ -231,8 +263,8 @@ def joint_fit(preps: list[PreparedRun], channel: str, *, source: str, method: st
     for r, o in zip(runs, offs):
         idx = np.r_[np.asarray(sel, dtype=int), r.p + np.arange(r.q)]
         gidx = np.r_[np.arange(p), o + np.arange(r.q)]
-        XT = r.rr.R[r.rows[idx]]  # the selected regressor rows (p_l, n)
-        y = r.rr.R[r.y_row]
+        XT = r.rr.take(r.rows[idx])  # the selected regressor rows (p_l, n)
+        y = r.rr.R[r.y_row]  # (a force: the same in both normalisations)
         e = y - matmul_cols(theta[gidx][None, :], XT)[0]
         es = e * np.sqrt(r.w)
         L = hac_maxlags(es)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["dot", "gram_rows", "cross_rows", "slice_grams", "slice_grams_t", "matmul_rows",
-           "matmul_cols", "cols_dot", "cross_cols"]
+           "matmul_cols", "cols_dot"]
 
 _MNK = 250_000
 # OpenBLAS runs gemv (matrix times vector) on one thread below m n = 2304 * 4 elements
@@ -121,14 +121,3 @@ def cols_dot(R: np.ndarray, v: np.ndarray) -> np.ndarray:
         out += R[:, c:c + cols] @ v[c:c + cols]
     return out
 
-
-def cross_cols(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """A @ B^T for row-stacked variables A (p, n) and B (m, n), by blocks of columns (one
-    gemm per block instead of one gemv per row of B)."""
-    p, n = A.shape
-    m = B.shape[0]
-    cols = max(256, _MNK // max(p * m, 1))
-    out = np.zeros((p, m))
-    for c in range(0, n, cols):
-        out += A[:, c:c + cols] @ B[:, c:c + cols].T
-    return out

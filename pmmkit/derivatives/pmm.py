@@ -503,8 +503,12 @@ def analyse_pmm_run(prep: PreparedRun, *, n_harmonics: int = DEFAULT_HARMONICS,
     # the linear terms from the first harmonic alone and the cubic's share in them, from the
     # harmonics of the actual regressors (measured or nominal motion) over the window
     project = _projector(prep, win, G_h, H, w, _n_harm(harm["Y"]))
+    speed = speed_ratio(prep.motion, prep.U)
+    # V/U constant over the run (nominal yaw: 1): the total-speed design of a Fourier run is
+    # this one with each column times (V/U)^k, so X is projected here too
+    steady = float(np.min(speed)) == float(np.max(speed))
     design = _design_from_states(kind, prep.motion.prime(prep.L, prep.U), project,
-                                 with_x=False, cache=products)
+                                 with_x=steady and not use_td, cache=products)
     first, share = first_harmonic_estimates(kind, harm, design, prep.q, prep.L, f"{pre}: ")
     result = RunResult(label=prep.label, kind=kind, U=prep.U, omega=prep.omega,
                        method="time_domain" if use_td else "fourier", window=prep.window,
@@ -512,7 +516,8 @@ def analyse_pmm_run(prep: PreparedRun, *, n_harmonics: int = DEFAULT_HARMONICS,
                        harmonics=harm, motion_source=prep.motion.source, L=prep.L,
                        notes=notes, first_harmonic=first, cubic_share=share)
     try:
-        result.total_speed = _total_speed_run(prep, result, td_fit, project, products)
+        result.total_speed = _total_speed_run(prep, result, td_fit, project, products, speed,
+                                              design if steady else None)
     except InputError as exc:  # (the carriage estimates stand; the kind says why it has none)
         result.notes.append(f"total-speed normalisation not estimated: {exc.reason}")
     return result
@@ -654,25 +659,36 @@ def _projector(prep: PreparedRun, win: Window, G_h, H, w, K: int):
 
 
 def _total_speed_run(prep: PreparedRun, res: RunResult, td_fit, project,
-                     products: dict | None = None) -> RunResult:
+                     products: dict | None = None, speed: np.ndarray | None = None,
+                     design: dict | None = None) -> RunResult:
     """The run's coefficients in the total-speed normalisation (:mod:`.total_speed`).
 
     The same fits as the carriage ones with every regressor times (V/U)^k, V/U from the u, v
     of the run's motion (measured or nominal): the time-domain fit (``td_fit``), or for a
     Fourier run the harmonic-domain least squares h = Phi theta with Phi the harmonics of
     those regressors over the window (``project``); the first-harmonic linear terms and the
-    cubic's share in them likewise.
+    cubic's share in them likewise. ``speed``: V/U of the samples when known; ``design``:
+    the carriage design (:func:`_design_from_states`) when V/U is the same on every sample,
+    whose columns times (V/U)^k are then the total-speed design.
     """
     kind, mo = prep.kind, prep.motion
-    speed = speed_ratio(mo, prep.U)
+    if speed is None:
+        speed = speed_ratio(mo, prep.U)
     states = mo.prime(prep.L, prep.U)
     what = f"run {prep.label!r} ({kind}), total-speed normalisation: "
+    scaled = None
+    if design is not None and (td_fit is not None or "X" in design):
+        c = float(speed[0])  # (the projection is linear: each column's harmonics times c^k)
+        scaled = {ch: (names, Phi * np.array([c ** speed_exponent(n) for n in names]))
+                  for ch, (names, Phi) in design.items() if ch != "N"}
+        scaled["N"] = (design["N"][0], scaled["Y"][1])
     if td_fit is not None:
         coefs, fits = td_fit(speed, " (total-speed normalisation)")
-        design = _design_from_states(kind, states, project, with_x=False, speed=speed,
-                                     cache=products)
+        design = scaled or _design_from_states(kind, states, project, with_x=False,
+                                               speed=speed, cache=products)
     else:  # (its Y and N design serves the first-harmonic estimates too)
-        design = _design_from_states(kind, states, project, speed=speed, cache=products)
+        design = scaled or _design_from_states(kind, states, project, speed=speed,
+                                               cache=products)
         coefs = harmonic_ls_run_coefficients(kind, res.harmonics, design, prep.q, prep.L, what)
         fits = dict(res.harmonics)
     first, share = first_harmonic_estimates(kind, res.harmonics, design, prep.q, prep.L, what)

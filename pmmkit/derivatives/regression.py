@@ -68,11 +68,14 @@ from __future__ import annotations
 
 import itertools
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 import statsmodels.api as sm
+from statsmodels.tools.sm_exceptions import SingularMatrixWarning
+from statsmodels.tools.tools import pinv_extended
 from scipy import stats
 
 from pmmkit.derivatives.results import Derivative, Refusal
@@ -245,11 +248,61 @@ def runs_test(residuals, order_by) -> dict | None:
             "p": min(prob, 1.0)}
 
 
+class _WLSFit:
+    """``statsmodels.WLS(y, X, weights=w).fit()`` (the pseudo-inverse, the non-robust
+    covariance) by the same numpy operations in the same order, so the same bits: ``params``,
+    ``resid``, ``bse``, ``cov_params()``.
+
+    A campaign's combination makes hundreds of these fits of a few runs each, and most of
+    statsmodels' time there went to its model and data handling (~0.3 ms a fit). Inputs
+    with a non-finite value, which statsmodels refuses in its own words, go to statsmodels.
+    """
+
+    def __init__(self, y, X, w):
+        self.model = None
+        y, X = np.asarray(y, dtype=float), np.asarray(X, dtype=float)
+        w = np.asarray(w, dtype=float)
+        if (X.ndim != 2 or y.ndim != 1 or w.shape != y.shape
+                or not (np.isfinite(X).all() and np.isfinite(y).all()
+                        and np.isfinite(w).all())):
+            self.model = sm.WLS(y, X, weights=w).fit()
+            return
+        sw = np.sqrt(w)
+        wexog, wendog = sw[:, None] * X, y * sw
+        pinv_wexog, singular = pinv_extended(wexog)
+        self._normalized_cov = np.dot(pinv_wexog, np.transpose(pinv_wexog))
+        rank = np.linalg.matrix_rank(np.diag(singular))
+        if rank < wexog.shape[1]:
+            warnings.warn("The design matrix is rank-deficient. The model parameters are not "
+                          "uniquely determined.", SingularMatrixWarning, stacklevel=3)
+        self.params = np.dot(pinv_wexog, wendog)
+        wresid = wendog - np.dot(wexog, self.params)
+        self._scale = np.dot(wresid, wresid) / (float(wexog.shape[0]) - rank)
+        self.resid = y - np.dot(X, self.params)
+
+    def cov_params(self) -> np.ndarray:
+        if self.model is not None:
+            return np.asarray(self.model.cov_params())
+        return self._normalized_cov * self._scale
+
+    @property
+    def bse(self) -> np.ndarray:
+        if self.model is not None:
+            return np.asarray(self.model.bse)
+        return np.sqrt(np.diag(self.cov_params()))
+
+    def __getattr__(self, name):  # params, resid of the statsmodels fallback
+        model = self.__dict__.get("model")
+        if model is None:
+            raise AttributeError(name)
+        return getattr(model, name)
+
+
 def _wls(y, w, X):
-    """Weighted least squares: params, weighted RSS, standard errors (statsmodels)."""
+    """Weighted least squares: params, weighted RSS, standard errors (statsmodels')."""
     if X.shape[1] == 0:
         return np.zeros(0), float(np.sum(w * y * y)), np.zeros(0)
-    res = sm.WLS(y, X, weights=w).fit()
+    res = _WLSFit(y, X, w)
     rss = float(np.sum(w * np.asarray(res.resid) ** 2))
     bse = np.asarray(res.bse) if y.size > X.shape[1] else np.full(X.shape[1], math.nan)
     return np.asarray(res.params), rss, bse
@@ -722,7 +775,7 @@ def _estimates(y, X, wts, s, nu, unknown):
     dof_prop = np.array([_welch(g2s2[k], nu) for k in range(p)])
     cov_fit = (G * s ** 2) @ G.T
     if n > p:
-        res = sm.WLS(y, X, weights=wts).fit()
+        res = _WLSFit(y, X, wts)
         params = np.asarray(res.params)
         se_res = np.asarray(res.bse)
         dof_res = float(n - p)

@@ -119,7 +119,9 @@ def load_table(table: TextTable, *, specs: dict[str, ChannelSpec], layout: str,
     n = si["time"].size
     bounds = [0] + list(table.segment_rows) + [n]
     segments = []
-    lines = table.lines_later() if len(bounds) == 2 else table.row_lines
+    # (a text file's lines without its text; a sheet's row lines as it gives them)
+    later = getattr(table, "lines_later", None)
+    lines = later() if later is not None and len(bounds) == 2 else table.row_lines
     for k in range(len(bounds) - 1):
         a, b = bounds[k], bounds[k + 1]
         label = Path(file).name if len(bounds) == 2 else \

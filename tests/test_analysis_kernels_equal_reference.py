@@ -261,3 +261,110 @@ def test_mser_start_by_segments_equals_the_bincount_version():
         y = [np.exp(-t / t[-1] * rng.uniform(1, 20)) * rng.normal()
              + 0.1 * rng.normal(size=t.size) for _ in range(3)]
         assert _mser_start(t, y) == _mser_start_by_bincount(t, y)
+
+
+# -- the screening's proven bounds (pmmkit.fitting._order) and the fits of statsmodels' WLS ----
+
+def _samples(kind: str, n: int, rng) -> np.ndarray:
+    t = np.linspace(0.0, 50.0, n)
+    return {"sine": np.sin(0.47 * t) + 0.01 * rng.normal(size=n),
+            "normal": rng.normal(size=n),
+            "steps": np.round(rng.uniform(0, 5, n)),  # many ties
+            "skewed": rng.exponential(size=n) ** 3,
+            "few": np.where(rng.uniform(size=n) < 0.995, 1.0, 2.0),
+            "dt": np.diff(np.sort(rng.uniform(0, 100, n + 1)))}[kind]
+
+
+@pytest.mark.parametrize("kind", ["sine", "normal", "steps", "skewed", "few", "dt"])
+@pytest.mark.parametrize("n", [8192, 100_003])
+def test_percentile_bounds_hold(kind, n):
+    from pmmkit.fitting._order import percentile_lower_bound, percentile_upper_bound
+
+    rng = np.random.default_rng(n)
+    x = _samples(kind, n, rng)
+    for q, margin in ((1.0, 0.5), (50.0, 10.0), (99.0, 0.5), (0.0, 1.0), (100.0, 1.0)):
+        exact = float(np.percentile(x, q))
+        lo, hi = percentile_lower_bound(x, q, margin), percentile_upper_bound(x, q, margin)
+        assert lo <= exact <= hi
+    # on smooth data the bounds are proven (finite) and close
+    if kind in ("sine", "normal", "dt"):
+        assert math.isfinite(percentile_lower_bound(x, 99.0, 0.5))
+        assert math.isfinite(percentile_upper_bound(x, 1.0, 0.5))
+
+
+def _exact_screen(monkeypatch):
+    from pmmkit.fitting import screening
+
+    monkeypatch.setattr(screening, "_clean", lambda x: None)
+    monkeypatch.setattr(screening, "percentile_lower_bound", lambda *a: -math.inf)
+
+
+@pytest.mark.parametrize("case", ["clean", "spike", "nan", "dead", "constant_spike", "huge",
+                                  "many_spikes", "holes", "short"])
+def test_screening_fast_path_equals_the_exact_rules(case, monkeypatch):
+    from pmmkit.errors import InputError
+    from pmmkit.fitting import screening
+
+    rng = np.random.default_rng(7)
+    n = 3000 if case == "short" else 60_000
+    t = np.cumsum(rng.uniform(0.8, 1.2, n)) * 1e-3
+    ch = {"X": -5 + 0.1 * rng.normal(size=n), "Y": 10 * np.sin(0.47 * t) + rng.normal(size=n),
+          "N": 20 * np.cos(0.47 * t), "psi": np.zeros(n)}
+    if case == "spike":
+        ch["Y"][1234] = 1e30
+    elif case == "nan":
+        ch["N"][[5, 77]] = np.nan
+    elif case == "dead":
+        ch["X"] = np.zeros(n)
+    elif case == "constant_spike":
+        ch["X"] = np.full(n, 3.0)
+        ch["X"][10] = 300.0
+    elif case == "huge":
+        ch["N"] = ch["N"] * 1e200
+    elif case == "many_spikes":
+        ch["Y"][::50] = 1e9
+    elif case == "holes":
+        t[n // 2:] += 0.5
+    t = np.sort(t)
+
+    def run():
+        try:
+            s = screening.screen_window(t, ch, where="run 'r'", oscillating=("Y", "N"))
+            out = (None if s.keep is None else s.keep.tolist(), s.dead, s.warnings)
+        except InputError as exc:
+            out = ("error", str(exc))
+        return out, screening.find_holes(t, where="run 'r'")
+
+    fast = run()
+    _exact_screen(monkeypatch)
+    assert fast == run()
+
+
+def test_wls_fit_is_statsmodels_bit_for_bit():
+    import warnings
+
+    import statsmodels.api as sm
+
+    from pmmkit.derivatives.regression import _WLSFit
+
+    rng = np.random.default_rng(3)
+    for trial in range(300):
+        n = int(rng.integers(2, 12))
+        p = int(rng.integers(1, min(n, 5) + 1))
+        X = rng.normal(size=(n, p)) * 10.0 ** rng.integers(-3, 3, size=p)
+        if trial % 7 == 0 and p > 1:
+            X[:, -1] = 2 * X[:, 0]  # rank deficient
+        y, w = rng.normal(size=n), rng.uniform(0.1, 10, n)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            a, b = sm.WLS(y, X, weights=w).fit(), _WLSFit(y, X, w)
+            for u, v in ((a.params, b.params), (a.resid, b.resid), (a.bse, b.bse),
+                         (a.cov_params(), b.cov_params())):
+                assert np.array_equal(np.asarray(u), np.asarray(v), equal_nan=True)
+    # a non-finite input is statsmodels' own business (its error)
+    X = np.ones((4, 2))
+    X[0, 1] = np.nan
+    with pytest.raises(Exception) as ref:
+        sm.WLS(np.ones(4), X, weights=np.ones(4)).fit()
+    with pytest.raises(type(ref.value)):
+        _WLSFit(np.ones(4), X, np.ones(4)).params  # noqa: B018

@@ -64,7 +64,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from pmmkit.conventions import parse_name
-from pmmkit.fitting.cyclefit import fit_linear
+from pmmkit.fitting.cyclefit import fit_rows
 from pmmkit.derivatives.regression import FitSpec, fit_runs
 from pmmkit.derivatives.results import Refusal, RunResult
 from pmmkit.derivatives.table import DerivativeTable
@@ -98,15 +98,22 @@ _NEXT_DESC = {"v": "v'^{}", "d": "delta^{}", "r": "r'^{}"}
 def analyse_static_run(prep: PreparedRun) -> RunResult:
     """Means of X', Y', N' over the steady part of a static run (prime), with honest errors."""
     pre = f"run {prep.label!r} ({prep.kind})"
-    cols = [np.ones_like(prep.t)]
     names = ["mean"]
-    for lab, W in prep.extra.items():
-        cols += [np.cos(W * prep.t), np.sin(W * prep.t)]
+    for lab in prep.extra:
         names += [f"{lab}_cos", f"{lab}_sin"]
-    F = prep.prime_forces()
-    fits = fit_linear(prep.t, np.column_stack([F["X"], F["Y"], F["N"]]), np.column_stack(cols),
-                      names, window=prep.window, cycle_edges=prep.edges,
-                      channels=("X", "Y", "N"), what=f"{pre}: run mean")
+    # the regressor and force rows written in place (fit_linear's layout, without its copies)
+    p = len(names)
+    rows = np.empty((p + 3, prep.t.size))
+    rows[0] = 1.0
+    for j, W in enumerate(prep.extra.values()):
+        ph = W * prep.t
+        np.cos(ph, out=rows[1 + 2 * j])
+        np.sin(ph, out=rows[2 + 2 * j])
+    np.divide(prep.X, prep.q, out=rows[p])  # the prime forces (PreparedRun.prime_forces)
+    np.divide(prep.Y, prep.q, out=rows[p + 1])
+    np.divide(prep.N, prep.q * prep.L, out=rows[p + 2])
+    fits = fit_rows(prep.t, rows, p, names, window=prep.window, cycle_edges=prep.edges,
+                    channels=("X", "Y", "N"), what=f"{pre}: run mean")
     fits = {f.channel: f for f in fits}
     m = prep.motion
     states = {"v": float(np.mean(m.v)) / prep.U, "r": float(np.mean(m.r)) * prep.L / prep.U,

@@ -4,7 +4,7 @@ The screening of a record asks questions such as "is any sample farther from the
 50 times the spread between the 1st and 99th percentiles?" or "is any time step longer than 10
 median steps?". On a healthy record the answer is no by a wide margin, and an exact percentile
 (``np.percentile``: a copy and a partition of 1e5 samples, ~1 ms per channel) is more than the
-question needs. A bound is enough: a candidate value is taken from the percentiles of a strided
+question needs. A bound is enough: a candidate value is taken from the order statistics of a strided
 subsample (~2000 samples), and counting the samples below it (one comparison pass) proves it
 is on the right side of the exact percentile. When the count does not prove it (a short or
 odd record), the bound is -inf or +inf and the caller computes the exact percentile, so a
@@ -34,8 +34,11 @@ def _ranks(n: int, q: float) -> tuple[int, int]:
 
 
 def _candidate(x: np.ndarray, q: float) -> float:
-    step = max(1, x.size // _SUBSAMPLE)
-    return float(np.percentile(x[::step], min(max(q, 0.0), 100.0)))
+    """The order statistic of the strided subsample nearest its q-th percentile (a partition of
+    ~2000 samples; any value serves: the count decides)."""
+    sub = x[:: max(1, x.size // _SUBSAMPLE)]
+    k = min(max(int(round(min(max(q, 0.0), 100.0) / 100.0 * (sub.size - 1))), 0), sub.size - 1)
+    return float(np.partition(sub, k)[k])
 
 
 def percentile_lower_bound(x: np.ndarray, q: float, margin: float) -> float:

@@ -1,8 +1,19 @@
 """Speed and memory of ``pmmkit analyze`` on a large generated campaign (run by hand).
 
     python benchmarks/bench_analyze.py [--runs 100 --samples 100000] [--quick] [--waves]
+                                       [--ab OLD_TREE [--ab-only] [--ab-rounds 5]]
 
-Issue 3's targets, as ratios measured in the same run on the same files:
+Issue 24's targets, as ratios measured in the same run on the same files: the analysis alone
+(``analyse_runs`` on loaded records) at least as fast as the old code's (``--ab OLD_TREE``: a
+checkout of that commit, e.g. ``git worktree add --detach ../old cf6b7d6``; each tree analyses
+the same records in its own subprocess with PYTHONPATH to it, the trees alternated round by
+round, the median of the rounds and of the per-round ratios reported); analysis / pandas parse
+<= 1.0 with measured motion and <= 0.3 with nominal motion; load + analysis <= 2x the load;
+peak memory <= 2.5x the records; the parser <= 1.0x pandas at 1e6 samples per file
+(``--runs 10 --samples 1000000 --layouts csv``).
+
+Issue 3's targets (the first version of this benchmark), as ratios measured in the same run on
+the same files:
 
 (a) the analysis adds at most 20 % to the time it takes to parse the files:
     t(load_campaign + analyse_campaign) / t(load_campaign + every run's load_record) <= 1.2;
@@ -434,12 +445,21 @@ def ab_analysis(toml: str, variant: str, trees: dict[str, str], rounds: int,
                                      for k, v in per.items()}}
 
 
+def _commit(tree: str) -> str:
+    with contextlib.suppress(OSError, subprocess.SubprocessError):
+        p = subprocess.run(["git", "-C", tree, "rev-parse", "--short", "HEAD"],
+                           capture_output=True, text=True, check=True)
+        return p.stdout.strip()
+    return "?"
+
+
 def ab_report(ab: dict, args) -> str:
     names = list(args.trees)
-    lines = ["", f"A/B of the analysis alone (`analyse_runs` on the loaded records, CSV layout), "
-                 f"each tree in its own process, {args.ab_rounds} alternated rounds, per round "
-                 f"the best of {args.repeat}; the median of the rounds and of the per-round "
-                 f"ratios to `{names[0]}`:", "",
+    which = ", ".join(f"`{n}` = commit {_commit(t)}" for n, t in args.trees.items())
+    lines = ["", f"A/B of the analysis alone (`analyse_runs` on the loaded records, CSV layout; "
+                 f"{which}), each tree in its own process, {args.ab_rounds} alternated rounds, "
+                 f"per round the best of {args.repeat}; the median of the rounds and of the "
+                 f"per-round ratios to `{names[0]}` (target <= 1.00):", "",
              "| motion | " + " | ".join(f"{n} s" for n in names) + " | "
              + " | ".join(f"{n} / {names[0]}" for n in names[1:]) + " |",
              "|---|" + "---:|" * (2 * len(names) - 1)]
@@ -487,10 +507,13 @@ def report(results: list[dict], mem: dict, args) -> str:
              "so are loads and loads + analysis: ratio (a) is load + analysis over the loads "
              "timed beside it (the load column shows the loads timed beside pandas). pandas "
              "keeps its parsed columns as pmmkit keeps the records.", "",
+             "The machine was shared with other jobs (load average 2-5 on its 2 cores): the "
+             "times vary by tens of percent from run to run; the ratios are of times taken in "
+             "the same minutes.", "",
              "| layout | motion | files MB | records MB | pandas pyarrow | pmmkit load | "
-             "analysis alone | load + analysis | CLI (no plots) | (a) (load+analysis)/load "
-             "<= 1.2 | (b) load/pandas <= 1.0 |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "analysis alone | load + analysis | CLI (no plots) | analysis / pandas (<= 1.0 "
+             "measured, <= 0.3 nominal) | (load+analysis)/load <= 2 | load/pandas <= 1.0 |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
         for v in ("measured", "nominal"):
             if v not in r:
@@ -500,8 +523,8 @@ def report(results: list[dict], mem: dict, args) -> str:
                 f"| {r['layout']} | {v} | {r['file_bytes'] / mb:.0f} | "
                 f"{r['record_bytes'] / mb:.0f} | {r['t_pandas']:.2f} | {r['t_load']:.2f} | "
                 f"{x['t_analysis']:.2f} | "
-                f"{x['t_full']:.2f} | {x['t_cli']:.2f} | {x['t_full'] / x['t_load']:.2f} | "
-                f"{r['t_load'] / r['t_pandas']:.2f} |")
+                f"{x['t_full']:.2f} | {x['t_cli']:.2f} | {x['t_analysis'] / r['t_pandas']:.2f} | "
+                f"{x['t_full'] / x['t_load']:.2f} | {r['t_load'] / r['t_pandas']:.2f} |")
     for r in results:
         if "t_pandas_c" in r:
             lines += ["", f"OpenFOAM, pandas C engine `sep=r\"\\s+\", comment=\"#\"`: "
@@ -509,7 +532,7 @@ def report(results: list[dict], mem: dict, args) -> str:
                           f"{r['t_load'] / r['t_pandas_c']:.2f})."]
     if mem:
         lines += ["", "Peak memory of `analyse_campaign` (fresh process; records kept, as the CLI "
-                      "does for plots), target (c) <= 3x the records. Peak RSS growth: the "
+                      "does for plots), target <= 2.5x the records. Peak RSS growth: the "
                       "high-water mark of the resident size during the analysis (VmHWM, reset "
                       "after the imports) minus "
                       "the resident size after the imports.", "",

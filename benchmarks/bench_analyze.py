@@ -288,7 +288,7 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
     from pmmkit.campaign import load_campaign
     from pmmkit.cli import main as cli_main
     from pmmkit.derivatives import analyse_runs
-    from pmmkit.study import analyse_campaign, analysis_options
+    from pmmkit.derivatives.driver import analyse_campaign, analysis_options
 
     out: dict = {"layout": layout}
     camp = load_campaign(toml)
@@ -312,8 +312,10 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
         try:
             pairs = list(zip(camp.runs, recs))
             opts = analysis_options(camp, ov)
-            t_an, _ = best_of(lambda: analyse_runs(pairs, camp.ship, camp.condition, **opts),
-                              repeat)
+            # the analysis alternated with pandas' parse: their ratio from the same minutes
+            (t_pd, t_an), _ = best_alternating(
+                [lambda: pandas_pyarrow(files, layout),
+                 lambda: analyse_runs(pairs, camp.ship, camp.condition, **opts)], repeat)
             # loads + analysis alternated with loads alone: the ratio (a) from the same minutes
             (t_full, t_pair), _ = best_alternating(
                 [lambda: analyse_campaign(load_campaign(toml), overrides=ov), loads], repeat)
@@ -332,7 +334,8 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
             shutil.rmtree(outdir.parent, ignore_errors=True)
         finally:
             ctx.__exit__(None, None, None)
-        out[v] = {"t_analysis": t_an, "t_full": t_full, "t_cli": t_cli, "t_load": t_pair}
+        out[v] = {"t_analysis": t_an, "t_pandas_beside": t_pd, "t_full": t_full, "t_cli": t_cli,
+                  "t_load": t_pair}
     return out
 
 
@@ -457,7 +460,8 @@ def ab_report(ab: dict, args) -> str:
     names = list(args.trees)
     which = ", ".join(f"`{n}` = commit {_commit(t)}" for n, t in args.trees.items())
     lines = ["", f"A/B of the analysis alone (`analyse_runs` on the loaded records, CSV layout; "
-                 f"{which}), each tree in its own process, {args.ab_rounds} alternated rounds, "
+                 f"{which} with the changes of this work), each tree in its own process, "
+                 f"{args.ab_rounds} alternated rounds, "
                  f"per round the best of {args.repeat}; the median of the rounds and of the "
                  f"per-round ratios to `{names[0]}` (target <= 1.00):", "",
              "| motion | " + " | ".join(f"{n} s" for n in names) + " | "
@@ -506,7 +510,9 @@ def report(results: list[dict], mem: dict, args) -> str:
              "alternately, and "
              "so are loads and loads + analysis: ratio (a) is load + analysis over the loads "
              "timed beside it (the load column shows the loads timed beside pandas). pandas "
-             "keeps its parsed columns as pmmkit keeps the records.", "",
+             "keeps its parsed columns as pmmkit keeps the records; the analysis alone is timed "
+             "alternately with pandas' parse, and its ratio is to the parse timed beside it.",
+             "",
              "The machine was shared with other jobs (load average 2-5 on its 2 cores): the "
              "times vary by tens of percent from run to run; the ratios are of times taken in "
              "the same minutes.", "",
@@ -523,7 +529,8 @@ def report(results: list[dict], mem: dict, args) -> str:
                 f"| {r['layout']} | {v} | {r['file_bytes'] / mb:.0f} | "
                 f"{r['record_bytes'] / mb:.0f} | {r['t_pandas']:.2f} | {r['t_load']:.2f} | "
                 f"{x['t_analysis']:.2f} | "
-                f"{x['t_full']:.2f} | {x['t_cli']:.2f} | {x['t_analysis'] / r['t_pandas']:.2f} | "
+                f"{x['t_full']:.2f} | {x['t_cli']:.2f} | "
+                f"{x['t_analysis'] / x.get('t_pandas_beside', r['t_pandas']):.2f} | "
                 f"{x['t_full'] / x['t_load']:.2f} | {r['t_load'] / r['t_pandas']:.2f} |")
     for r in results:
         if "t_pandas_c" in r:
@@ -560,9 +567,10 @@ def main(argv=None) -> int:
     ap.add_argument("--regenerate", action="store_true")
     ap.add_argument("--results", default=str(RESULTS),
                     help="markdown file written (--quick: benchmarks/_work/results_quick.md)")
-    ap.add_argument("--ab", metavar="OLD_TREE",
+    ap.add_argument("--ab", metavar="OLD_TREE[,TREE...]",
                     help="also time the analysis alone against the pmmkit source tree OLD_TREE "
-                         "(e.g. a git worktree of an older commit), alternated subprocesses")
+                         "(e.g. a git worktree of an older commit; more trees comma-separated, "
+                         "the first the baseline), alternated subprocesses")
     ap.add_argument("--ab-only", action="store_true", help="only the A/B (with --ab)")
     ap.add_argument("--ab-rounds", type=int, default=5)
     ap.add_argument("--_memory", nargs=3, help=argparse.SUPPRESS)
@@ -584,7 +592,10 @@ def main(argv=None) -> int:
     print(f"campaign in {work} ({time.perf_counter() - t0:.1f} s)", flush=True)
     results, mem, ab = [], {}, {}
     if args.ab:
-        args.trees = {"old": str(Path(args.ab).resolve()), "new": str(HERE.parent)}
+        # the first tree is the baseline; each tree named by its commit
+        olds = [str(Path(a).resolve()) for a in args.ab.split(",")]
+        args.trees = {f"{_commit(t)}": t for t in olds}
+        args.trees["this tree"] = str(HERE.parent)
         for v in ("measured", "nominal"):
             ab[v] = ab_analysis(tomls["csv"], v, args.trees, args.ab_rounds, args.repeat)
             print("A/B", v, json.dumps(ab[v]), flush=True)

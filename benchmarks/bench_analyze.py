@@ -1,8 +1,19 @@
 """Speed and memory of ``pmmkit analyze`` on a large generated campaign (run by hand).
 
     python benchmarks/bench_analyze.py [--runs 100 --samples 100000] [--quick] [--waves]
+                                       [--ab OLD_TREE [--ab-only] [--ab-rounds 5]]
 
-Issue 3's targets, as ratios measured in the same run on the same files:
+Issue 24's targets, as ratios measured in the same run on the same files: the analysis alone
+(``analyse_runs`` on loaded records) at least as fast as the old code's (``--ab OLD_TREE``: a
+checkout of that commit, e.g. ``git worktree add --detach ../old cf6b7d6``; each tree analyses
+the same records in its own subprocess with PYTHONPATH to it, the trees alternated round by
+round, the median of the rounds and of the per-round ratios reported); analysis / pandas parse
+<= 1.0 with measured motion and <= 0.3 with nominal motion; load + analysis <= 2x the load;
+peak memory <= 2.5x the records; the parser <= 1.0x pandas at 1e6 samples per file
+(``--runs 10 --samples 1000000 --layouts csv``).
+
+Issue 3's targets (the first version of this benchmark), as ratios measured in the same run on
+the same files:
 
 (a) the analysis adds at most 20 % to the time it takes to parse the files:
     t(load_campaign + analyse_campaign) / t(load_campaign + every run's load_record) <= 1.2;
@@ -277,7 +288,7 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
     from pmmkit.campaign import load_campaign
     from pmmkit.cli import main as cli_main
     from pmmkit.derivatives import analyse_runs
-    from pmmkit.study import analyse_campaign, analysis_options
+    from pmmkit.derivatives.driver import analyse_campaign, analysis_options
 
     out: dict = {"layout": layout}
     camp = load_campaign(toml)
@@ -301,8 +312,10 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
         try:
             pairs = list(zip(camp.runs, recs))
             opts = analysis_options(camp, ov)
-            t_an, _ = best_of(lambda: analyse_runs(pairs, camp.ship, camp.condition, **opts),
-                              repeat)
+            # the analysis alternated with pandas' parse: their ratio from the same minutes
+            (t_pd, t_an), _ = best_alternating(
+                [lambda: pandas_pyarrow(files, layout),
+                 lambda: analyse_runs(pairs, camp.ship, camp.condition, **opts)], repeat)
             # loads + analysis alternated with loads alone: the ratio (a) from the same minutes
             (t_full, t_pair), _ = best_alternating(
                 [lambda: analyse_campaign(load_campaign(toml), overrides=ov), loads], repeat)
@@ -321,7 +334,8 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
             shutil.rmtree(outdir.parent, ignore_errors=True)
         finally:
             ctx.__exit__(None, None, None)
-        out[v] = {"t_analysis": t_an, "t_full": t_full, "t_cli": t_cli, "t_load": t_pair}
+        out[v] = {"t_analysis": t_an, "t_pandas_beside": t_pd, "t_full": t_full, "t_cli": t_cli,
+                  "t_load": t_pair}
     return out
 
 
@@ -390,6 +404,78 @@ def memory(toml: str, variant: str) -> dict:
 
 
 # ---------------------------------------------------------------------------------------
+# A/B against another source tree (the old code): the same records, alternated subprocesses
+def analysis_child(toml: str, variant: str, repeat: str) -> None:
+    """In a fresh process on whichever pmmkit is on the path: the records loaded once, then
+    ``analyse_runs`` on them ``repeat`` times (printed as JSON: every time, s)."""
+    from pmmkit.campaign import load_campaign
+    from pmmkit.derivatives import analyse_runs
+
+    try:  # (where the driver lived in older trees)
+        from pmmkit.derivatives.driver import analysis_options
+    except ImportError:
+        from pmmkit.study import analysis_options
+
+    warnings.simplefilter("ignore")
+    camp = load_campaign(toml)
+    pairs = [(r, r.load()) for r in camp.runs]
+    opts = analysis_options(camp, {"prefer_measured": False} if variant == "nominal" else {})
+    times = []
+    for _ in range(int(repeat)):
+        t0 = time.perf_counter()
+        res = analyse_runs(pairs, camp.ship, camp.condition, **opts)
+        times.append(time.perf_counter() - t0)
+        del res
+    print(json.dumps({"times": times}))
+
+
+def ab_analysis(toml: str, variant: str, trees: dict[str, str], rounds: int,
+                repeat: int) -> dict:
+    """Analysis time of each tree (name -> source directory) on the same records, in
+    subprocesses with PYTHONPATH to each tree, alternated ``rounds`` times (A B A B ...); per
+    round the best of ``repeat`` analyses. Returns per tree the per-round best times and the
+    per-round ratios to the first tree."""
+    per: dict[str, list[float]] = {k: [] for k in trees}
+    for _ in range(rounds):
+        for name, tree in trees.items():
+            env = dict(os.environ, PYTHONPATH=str(tree))
+            p = subprocess.run([sys.executable, __file__, "--_analysis", toml, variant,
+                                str(repeat)], capture_output=True, text=True, check=True,
+                               env=env, cwd=str(tree))
+            per[name].append(min(json.loads(p.stdout.strip().splitlines()[-1])["times"]))
+    first = next(iter(trees))
+    return {"times": per, "ratios": {k: [b / a for a, b in zip(per[first], v)]
+                                     for k, v in per.items()}}
+
+
+def _commit(tree: str) -> str:
+    with contextlib.suppress(OSError, subprocess.SubprocessError):
+        p = subprocess.run(["git", "-C", tree, "rev-parse", "--short", "HEAD"],
+                           capture_output=True, text=True, check=True)
+        return p.stdout.strip()
+    return "?"
+
+
+def ab_report(ab: dict, args) -> str:
+    names = list(args.trees)
+    which = ", ".join(f"`{n}` = commit {_commit(t)}" for n, t in args.trees.items())
+    lines = ["", f"A/B of the analysis alone (`analyse_runs` on the loaded records, CSV layout; "
+                 f"{which} with the changes of this work), each tree in its own process, "
+                 f"{args.ab_rounds} alternated rounds, "
+                 f"per round the best of {args.repeat}; the median of the rounds and of the "
+                 f"per-round ratios to `{names[0]}` (target <= 1.00):", "",
+             "| motion | " + " | ".join(f"{n} s" for n in names) + " | "
+             + " | ".join(f"{n} / {names[0]}" for n in names[1:]) + " |",
+             "|---|" + "---:|" * (2 * len(names) - 1)]
+    for v, r in ab.items():
+        med = {n: float(np.median(r["times"][n])) for n in names}
+        rat = {n: float(np.median(r["ratios"][n])) for n in names[1:]}
+        lines.append(f"| {v} | " + " | ".join(f"{med[n]:.3f}" for n in names) + " | "
+                     + " | ".join(f"{rat[n]:.2f}" for n in names[1:]) + " |")
+    return "\n".join(lines) + "\n"
+
+
+# ---------------------------------------------------------------------------------------
 def machine() -> str:
     cpu = platform.processor() or platform.machine()
     with contextlib.suppress(OSError):
@@ -424,11 +510,16 @@ def report(results: list[dict], mem: dict, args) -> str:
              "alternately, and "
              "so are loads and loads + analysis: ratio (a) is load + analysis over the loads "
              "timed beside it (the load column shows the loads timed beside pandas). pandas "
-             "keeps its parsed columns as pmmkit keeps the records.", "",
+             "keeps its parsed columns as pmmkit keeps the records; the analysis alone is timed "
+             "alternately with pandas' parse, and its ratio is to the parse timed beside it.",
+             "",
+             "The machine was shared with other jobs (load average 2-5 on its 2 cores): the "
+             "times vary by tens of percent from run to run; the ratios are of times taken in "
+             "the same minutes.", "",
              "| layout | motion | files MB | records MB | pandas pyarrow | pmmkit load | "
-             "analysis alone | load + analysis | CLI (no plots) | (a) (load+analysis)/load "
-             "<= 1.2 | (b) load/pandas <= 1.0 |",
-             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+             "analysis alone | load + analysis | CLI (no plots) | analysis / pandas (<= 1.0 "
+             "measured, <= 0.3 nominal) | (load+analysis)/load <= 2 | load/pandas <= 1.0 |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for r in results:
         for v in ("measured", "nominal"):
             if v not in r:
@@ -438,8 +529,9 @@ def report(results: list[dict], mem: dict, args) -> str:
                 f"| {r['layout']} | {v} | {r['file_bytes'] / mb:.0f} | "
                 f"{r['record_bytes'] / mb:.0f} | {r['t_pandas']:.2f} | {r['t_load']:.2f} | "
                 f"{x['t_analysis']:.2f} | "
-                f"{x['t_full']:.2f} | {x['t_cli']:.2f} | {x['t_full'] / x['t_load']:.2f} | "
-                f"{r['t_load'] / r['t_pandas']:.2f} |")
+                f"{x['t_full']:.2f} | {x['t_cli']:.2f} | "
+                f"{x['t_analysis'] / x.get('t_pandas_beside', r['t_pandas']):.2f} | "
+                f"{x['t_full'] / x['t_load']:.2f} | {r['t_load'] / r['t_pandas']:.2f} |")
     for r in results:
         if "t_pandas_c" in r:
             lines += ["", f"OpenFOAM, pandas C engine `sep=r\"\\s+\", comment=\"#\"`: "
@@ -447,7 +539,7 @@ def report(results: list[dict], mem: dict, args) -> str:
                           f"{r['t_load'] / r['t_pandas_c']:.2f})."]
     if mem:
         lines += ["", "Peak memory of `analyse_campaign` (fresh process; records kept, as the CLI "
-                      "does for plots), target (c) <= 3x the records. Peak RSS growth: the "
+                      "does for plots), target <= 2.5x the records. Peak RSS growth: the "
                       "high-water mark of the resident size during the analysis (VmHWM, reset "
                       "after the imports) minus "
                       "the resident size after the imports.", "",
@@ -475,10 +567,20 @@ def main(argv=None) -> int:
     ap.add_argument("--regenerate", action="store_true")
     ap.add_argument("--results", default=str(RESULTS),
                     help="markdown file written (--quick: benchmarks/_work/results_quick.md)")
+    ap.add_argument("--ab", metavar="OLD_TREE[,TREE...]",
+                    help="also time the analysis alone against the pmmkit source tree OLD_TREE "
+                         "(e.g. a git worktree of an older commit; more trees comma-separated, "
+                         "the first the baseline), alternated subprocesses")
+    ap.add_argument("--ab-only", action="store_true", help="only the A/B (with --ab)")
+    ap.add_argument("--ab-rounds", type=int, default=5)
     ap.add_argument("--_memory", nargs=3, help=argparse.SUPPRESS)
+    ap.add_argument("--_analysis", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args._memory:
         memory_child(*args._memory)
+        return 0
+    if args._analysis:
+        analysis_child(*args._analysis)
         return 0
     if args.quick:
         args.runs, args.samples, args.repeat = 12, 20_000, 1
@@ -488,7 +590,19 @@ def main(argv=None) -> int:
     t0 = time.perf_counter()
     tomls = generate(work, args.runs, args.samples, args.waves, force=args.regenerate)
     print(f"campaign in {work} ({time.perf_counter() - t0:.1f} s)", flush=True)
-    results, mem = [], {}
+    results, mem, ab = [], {}, {}
+    if args.ab:
+        # the first tree is the baseline; each tree named by its commit
+        olds = [str(Path(a).resolve()) for a in args.ab.split(",")]
+        args.trees = {f"{_commit(t)}": t for t in olds}
+        args.trees["this tree"] = str(HERE.parent)
+        for v in ("measured", "nominal"):
+            ab[v] = ab_analysis(tomls["csv"], v, args.trees, args.ab_rounds, args.repeat)
+            print("A/B", v, json.dumps(ab[v]), flush=True)
+        if args.ab_only:
+            text = ab_report(ab, args)
+            print(text)
+            return 0
     for layout in args.layouts.split(","):
         variants = ["measured", "nominal"] if layout == "csv" else ["nominal"]
         r = time_layout(tomls[layout], layout, variants, args.repeat)
@@ -498,7 +612,7 @@ def main(argv=None) -> int:
             for v in variants:
                 mem[(layout, v)] = memory(tomls[layout], v)
                 print(layout, v, json.dumps(mem[(layout, v)]), flush=True)
-    text = report(results, mem, args)
+    text = report(results, mem, args) + (ab_report(ab, args) if ab else "")
     print(text)
     Path(args.results).write_text(text)
     return 0

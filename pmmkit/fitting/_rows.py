@@ -120,3 +120,4 @@ def cols_dot(R: np.ndarray, v: np.ndarray) -> np.ndarray:
     for c in range(0, n, cols):
         out += R[:, c:c + cols] @ v[c:c + cols]
     return out
+

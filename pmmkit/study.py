@@ -622,11 +622,13 @@ class Study:
         if self.base is not None and not self.results:
             self.simulate(progress)
         out = Path(out)
+        # every figure of the study is drawn at once, on every core, before the report
+        jobs = _plot_jobs(dpi=dpi, svg=svg, progress=progress) if plots else None
         with atomic_directory(out) as tmp:
             for key, (name, a) in zip(self.keys, self.analyses.items()):
                 d = tmp / key
                 d.mkdir()
-                self._write_condition(a, d, plots=plots, progress=progress, dpi=dpi, svg=svg)
+                self._write_condition(a, d, plots=plots, jobs=jobs)
                 if name in self.builds:
                     (d / "model.json").write_text(json.dumps(json_ready(
                         model_file(self.builds[name])), indent=2) + "\n", encoding="utf-8")
@@ -678,8 +680,8 @@ class Study:
                 write_csv_workbook(tmp / "comparison.xlsx",
                                    {stem: cmp_dir / f"{stem}.csv" for stem in tables})
             if plots:
-                self._plots(tmp / "plots", tables["derivatives"], progress=progress, dpi=dpi,
-                            svg=svg)
+                self._plots(tmp / "plots", tables["derivatives"], jobs)
+                jobs.run()
             (tmp / "study.json").write_text(json.dumps(json_ready(self._study_doc()), indent=2)
                                             + "\n", encoding="utf-8")
             if report:
@@ -690,17 +692,16 @@ class Study:
         return out
 
     @staticmethod
-    def _write_condition(analysis, directory: Path, *, plots: bool, progress, dpi, svg) -> None:
-        """A condition's derivative files and fit plots: written from a campaign's analysis,
-        carried over unchanged from results read back."""
+    def _write_condition(analysis, directory: Path, *, plots: bool, jobs=None) -> None:
+        """A condition's derivative files and its fit plots queued on ``jobs``: written from a
+        campaign's analysis, carried over unchanged from results read back."""
         if isinstance(analysis, CampaignAnalysis):
             analysis.write(directory)
             if plots:
                 # deferred: matplotlib costs ~0.3 s to import, not paid with --no-plots
-                from pmmkit.reporting.fit_plots import plot_analysis
+                from pmmkit.reporting.fit_plots import add_analysis_plots
 
-                plot_analysis(analysis, directory / "plots", progress=progress, dpi=dpi,
-                              svg=svg)
+                add_analysis_plots(jobs, analysis, directory / "plots")
             return
         analysis.write(directory)
         src = _directory(analysis) / "plots"
@@ -740,51 +741,59 @@ class Study:
         doc["warnings"] = list(self.messages)
         return doc
 
-    def _plots(self, directory: Path, comparison: pd.DataFrame, *, progress=None,
-               dpi: int | None = None, svg: bool = False) -> None:
+    def _plots(self, directory: Path, comparison: pd.DataFrame, jobs) -> None:
+        """Queue the study's figures on ``jobs``: the linear derivatives of the conditions,
+        each manoeuvre of every condition on one plot."""
         from pmmkit.reporting import plots  # deferred: matplotlib costs ~0.3 s to import
-
-        dpi = plots.DEFAULT_DPI if dpi is None else int(dpi)
-
-        def keep(fig, name):
-            plots.save(fig, directory / name, svg=svg, dpi=dpi)
-            step(progress, f"plot {name}", "plot")
 
         ship_name = self.ship_info.get("name", "ship")
         linear = comparison[comparison["name"].isin(
             ["Yv", "Yr", "Nv", "Nr", "Yvdot", "Yrdot", "Nvdot", "Nrdot"])]
         if len(linear):
-            keep(plots.plot_derivatives(linear, self.names,
-                                        title=f"{ship_name}: linear derivatives"),
-                 "derivatives_linear")
+            jobs.add(directory / "derivatives_linear", plots.plot_derivatives, linear,
+                     self.names, title=f"{ship_name}: linear derivatives")
         for m in self.manoeuvres:
-            # four points per integration step: smooth curves (the step is 0.2 L/U0)
-            trajs = {n: r[m.key][0].refined(PLOT_REFINE).to_frame(0)
+            if self.results:
+                jobs.add(directory / m.key, self._manoeuvre_figure, m)
+
+    def _manoeuvre_figure(self, m: ManoeuvreSpec):
+        """The figure of one manoeuvre of every condition (turning circles or zig-zags), with
+        the Monte Carlo spread where there is one."""
+        from pmmkit.reporting import plots  # deferred: matplotlib costs ~0.3 s to import
+
+        # four points per integration step: smooth curves (the step is 0.2 L/U0)
+        trajs = {n: r[m.key][0].refined(PLOT_REFINE).to_frame(0)
+                 for n, r in self.results.items()}
+        model = next(iter(self.models.values()))
+        model_name = model.ship.name
+        inds = {n: flat_indices(r[m.key][1]) for n, r in self.results.items()}
+        first = next(iter(self.results.values()))[m.key][0]
+        L = first.L
+        sub = plots.manoeuvre_subtitle(m.kind, m.rudder, m.heading, m.side,
+                                       float(first.U0[0]), L, model.ship)
+        what = describe_manoeuvre(m.key)
+        if m.kind == "turning":
+            fig = plots.plot_turning(trajs, L, title=f"{model_name}: {what}", indices=inds,
+                                     beam=getattr(model.ship, "B", None), subtitle=sub)
+        else:
+            peaks = {n: zigzag_peaks(r[m.key][1], m.heading or m.rudder, m.side)
                      for n, r in self.results.items()}
-            if not trajs:
-                continue
-            model = next(iter(self.models.values()))
-            model_name = model.ship.name
-            inds = {n: flat_indices(r[m.key][1]) for n, r in self.results.items()}
-            first = next(iter(self.results.values()))[m.key][0]
-            L = first.L
-            sub = plots.manoeuvre_subtitle(m.kind, m.rudder, m.heading, m.side,
-                                           float(first.U0[0]), L, model.ship)
-            what = describe_manoeuvre(m.key)
-            if m.kind == "turning":
-                fig = plots.plot_turning(trajs, L, title=f"{model_name}: {what}", indices=inds,
-                                         beam=getattr(model.ship, "B", None), subtitle=sub)
-            else:
-                peaks = {n: zigzag_peaks(r[m.key][1], m.heading or m.rudder, m.side)
-                         for n, r in self.results.items()}
-                fig = plots.plot_zigzag(trajs, title=f"{model_name}: {what}", overshoots=peaks,
-                                        heading=m.heading or m.rudder, subtitle=sub)
-            for i, n in enumerate(self.results):  # the Monte Carlo spread, when there is one
-                mc = self.monte_carlo.get(n, {}).get(m.key)
-                if mc is not None and mc.band is not None:
-                    plots.add_band(fig.axes[0], mc.band, L=L, color=f"C{i}",
-                                   label=f"{n}: 95 % of {mc.n} samples")
-            keep(fig, m.key)
+            fig = plots.plot_zigzag(trajs, title=f"{model_name}: {what}", overshoots=peaks,
+                                    heading=m.heading or m.rudder, subtitle=sub)
+        for i, n in enumerate(self.results):  # the Monte Carlo spread, when there is one
+            mc = self.monte_carlo.get(n, {}).get(m.key)
+            if mc is not None and mc.band is not None:
+                plots.add_band(fig.axes[0], mc.band, L=L, color=f"C{i}",
+                               label=f"{n}: 95 % of {mc.n} samples")
+        return fig
+
+
+def _plot_jobs(**kw):
+    """A :class:`pmmkit.reporting.render.PlotJobs` (imported only when plots are written)."""
+    # deferred: matplotlib costs ~0.3 s to import, not paid with --no-plots
+    from pmmkit.reporting.render import PlotJobs
+
+    return PlotJobs(**kw)
 
 
 def _run_members(members, stack_models, standard_batch):

@@ -519,8 +519,9 @@ def _straight(model, args, common, sea_loads):
 
 
 def _figure(model, mv: str, traj, ind: dict, inputs: dict, sea_loads=None):
-    """The plot of the manoeuvre: the track with outlines and distances of a turn, heading,
-    rudder and yaw rate of a zig-zag, the time history and track of the others."""
+    """The plots of the manoeuvre as (file stem, function making the figure): the track with
+    outlines and distances of a turn and its time history, heading, rudder and yaw rate of a
+    zig-zag, the time history and track of the others."""
     from pmmkit.reporting import plots
     from pmmkit.simulation.indices import flat_indices, zigzag_peaks
 
@@ -541,23 +542,22 @@ def _figure(model, mv: str, traj, ind: dict, inputs: dict, sea_loads=None):
                      name: {"drift": (float(ind["drift_vx_m_s"][0]),
                                       float(ind["drift_vy_m_s"][0])),
                             "period_s": float(ind["turn_period_s"][0])}}
-        track = plots.plot_turning({name: frame}, traj.L,
-                                   title=f"{model.name}: turning circle",
-                                   indices={name: flat_indices(ind)},
-                                   beam=getattr(model.ship, "B", None), subtitle=sub,
-                                   waves=waves)
-        history = plots.plot_turn_history(frame, title=f"{model.name}: turning circle",
-                                          U0=float(traj.U0[0]), L=traj.L, subtitle=sub)
-        return [(track, "turning"), (history, "turning_history")]
+        return [("turning", lambda: plots.plot_turning(
+                    {name: frame}, traj.L, title=f"{model.name}: turning circle",
+                    indices={name: flat_indices(ind)}, beam=getattr(model.ship, "B", None),
+                    subtitle=sub, waves=waves)),
+                ("turning_history", lambda: plots.plot_turn_history(
+                    frame, title=f"{model.name}: turning circle", U0=float(traj.U0[0]),
+                    L=traj.L, subtitle=sub))]
     if mv == "zigzag":
         sub = plots.manoeuvre_subtitle("zigzag", inputs["rudder_deg"], inputs["heading_deg"],
                                        inputs["side"], float(traj.U0[0]), traj.L, model.ship)
-        return plots.plot_zigzag({name: frame}, title=f"{model.name}: zig-zag",
-                                 overshoots={name: zigzag_peaks(ind, inputs["heading_deg"],
-                                                                inputs["side"])},
-                                 heading=inputs["heading_deg"], subtitle=sub)
-    return plots.plot_time_history(frame, title=f"{model.name}: {mv}, U0 = "
-                                                f"{float(traj.U0[0]):.3g} m/s", L=traj.L)
+        return [(mv, lambda: plots.plot_zigzag(
+            {name: frame}, title=f"{model.name}: zig-zag",
+            overshoots={name: zigzag_peaks(ind, inputs["heading_deg"], inputs["side"])},
+            heading=inputs["heading_deg"], subtitle=sub))]
+    return [(mv, lambda: plots.plot_time_history(
+        frame, title=f"{model.name}: {mv}, U0 = {float(traj.U0[0]):.3g} m/s", L=traj.L))]
 
 
 def _write(out: Path, traj, indices: dict, mc=None, figure=None, mv: str = "manoeuvre", *,
@@ -577,12 +577,13 @@ def _write(out: Path, traj, indices: dict, mc=None, figure=None, mv: str = "mano
                                                 "samples": (tmp / "samples.csv", None),
                                                 "band": (tmp / "band.csv", None)})
         if figure is not None:
-            from pmmkit.reporting import plots
+            # deferred: matplotlib costs ~0.3 s to import, not paid with --no-plots
+            from pmmkit.reporting.render import PlotJobs
 
-            figs = figure()
-            for fig, stem in (figs if isinstance(figs, list) else [(figs, mv)]):
-                plots.save(fig, tmp / stem, svg=svg,
-                           dpi=plots.DEFAULT_DPI if dpi is None else dpi)
+            jobs = PlotJobs(dpi=dpi, svg=svg)  # (a turn's two figures on two cores)
+            for stem, make in figure():
+                jobs.add(tmp / stem, make)
+            jobs.run()
 
 
 # units of the columns of trajectory.csv (the unit row of its sheet)

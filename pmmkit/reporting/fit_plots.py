@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 
-from pmmkit._progress import step
 from pmmkit.campaign.file import Campaign
 from pmmkit.captive.kinematics import nominal_motion
 from pmmkit.conventions import parse_name
@@ -24,9 +23,10 @@ from pmmkit.fitting.harmonics import harmonic_rows
 from pmmkit.kinds import PERIODIC_KINDS
 from pmmkit.outputs import output_path
 from pmmkit.reporting import plots
+from pmmkit.reporting.render import PlotJobs
 
-__all__ = ["save_analysis", "plot_analysis", "plot_run", "plot_cycles", "plot_amplitudes",
-           "plot_yaw_drift", "plot_static"]
+__all__ = ["save_analysis", "plot_analysis", "add_analysis_plots", "plot_run", "plot_cycles",
+           "plot_amplitudes", "plot_yaw_drift", "plot_static"]
 
 
 def plot_run(analysis, label: str):
@@ -134,32 +134,31 @@ def plot_analysis(analysis, directory: str | Path, *, progress=None, dpi: int | 
     first-harmonic components against amplitude (``amplitude_<kind>``); for yaw with
     drift Y' and N' against r' per drift angle (``yaw_drift_vs_r``); each static series'
     run means with error bars, the polynomial fit and its 95 % band (``fit_<kind>``).
-    ``progress`` (optional) is called with each file written."""
-    dpi = plots.DEFAULT_DPI if dpi is None else int(dpi)
+    ``progress`` (optional) is called with each file written. The figures are drawn on every
+    core (:class:`pmmkit.reporting.render.PlotJobs`)."""
+    jobs = PlotJobs(dpi=dpi, svg=svg, progress=progress)
+    add_analysis_plots(jobs, analysis, directory)
+    return jobs.run()
+
+
+def add_analysis_plots(jobs: PlotJobs, analysis, directory: str | Path) -> None:
+    """Queue the plots of :func:`plot_analysis` on ``jobs`` (several analyses can then be
+    drawn together)."""
     directory = Path(directory)
-    out = []
-
-    def keep(fig, name):
-        if fig is not None:
-            path = directory / name  # (a whole path when name is one)
-            out.append(plots.save(fig, path, svg=svg, dpi=dpi))
-            step(progress, f"plot {Path(path).stem}", "plot")
-
     pmm = {r.label for r in analysis.results.runs if r.omega is not None and r.harmonics}
     # table rows have no record to plot: only the campaign's runs with records
     for run in analysis.campaign.runs:
         if run.label in pmm and run.label in analysis.records:
             # a label is free text: its file name is made safe (never out of directory)
-            keep(plot_run(analysis, run.label),
-                 output_path(directory, run.label, prefix="fit_", suffix=".png"))
+            jobs.add(output_path(directory, run.label, prefix="fit_", suffix=".png"),
+                     plot_run, analysis, run.label)
     for kind in PERIODIC_KINDS:
-        keep(plot_cycles(analysis, kind), f"cycles_{kind}")
+        jobs.add(directory / f"cycles_{kind}", plot_cycles, analysis, kind)
     for kind in ("pure_sway", "pure_yaw"):
-        keep(plot_amplitudes(analysis, kind), f"amplitude_{kind}")
-    keep(plot_yaw_drift(analysis), "yaw_drift_vs_r")
-    for name, fig in plot_static(analysis):
-        keep(fig, name)
-    return out
+        jobs.add(directory / f"amplitude_{kind}", plot_amplitudes, analysis, kind)
+    jobs.add(directory / "yaw_drift_vs_r", plot_yaw_drift, analysis)
+    for kind in _STATIC:
+        jobs.add(directory / f"fit_{kind}", _plot_static_kind, analysis, kind)
 
 
 def plot_amplitudes(analysis, kind: str):
@@ -258,58 +257,65 @@ def plot_yaw_drift(analysis):
 def plot_static(analysis) -> list:
     """(file name, figure) of each static series: run means with 95 % error bars, the
     polynomial fit of the design-speed runs and its 95 % band, against beta, delta, r'."""
+    return [(f"fit_{kind}", fig) for kind in _STATIC
+            if (fig := _plot_static_kind(analysis, kind)) is not None]
+
+
+#: the static kinds and the state each is plotted against
+_STATIC = {"static_drift": "v", "static_rudder": "d", "circular_motion": "r"}
+
+
+def _plot_static_kind(analysis, kind: str):
+    """The figure of one static series of :func:`plot_static`, or None (fewer than two
+    runs)."""
     # deferred: statsmodels costs ~0.5 s to import
     import statsmodels.api as sm
 
-    out = []
+    state = _STATIC[kind]
     cond = analysis.campaign.condition.name
-    for kind, state in (("static_drift", "v"), ("static_rudder", "d"),
-                        ("circular_motion", "r")):
-        # the runs of the design-speed fit (not those out of range or at other speeds)
-        used = {lab for d in analysis.results.derivatives if d.source == kind
-                and "u" not in parse_name(d.name).states for lab in d.runs}
-        runs = [r for r in analysis.results.runs if r.kind == kind and r.label in used
-                and not (kind == "static_drift" and abs(r.states.get("d", 0.0)) > 1e-12)]
-        if len(runs) < 2:
+    # the runs of the design-speed fit (not those out of range or at other speeds)
+    used = {lab for d in analysis.results.derivatives if d.source == kind
+            and "u" not in parse_name(d.name).states for lab in d.runs}
+    runs = [r for r in analysis.results.runs if r.kind == kind and r.label in used
+            and not (kind == "static_drift" and abs(r.states.get("d", 0.0)) > 1e-12)]
+    if len(runs) < 2:
+        return None
+    x = np.array([r.states[state] for r in runs])
+    means, errors, curves = {}, {}, {}
+    xf = np.linspace(x.min(), x.max(), 101)
+    for ch in ("X", "Y", "N"):
+        y = np.array([r.coefficients[ch]["mean"] for r in runs])
+        se = np.array([r.coefficients[ch].error("mean") for r in runs])
+        means[ch], errors[ch] = y, se
+        terms = [d for d in analysis.results.derivatives if d.source == kind
+                 and d.name[0] == ch and set(parse_name(d.name).states) <= {state}]
+        if not terms or len(runs) <= len(terms):
             continue
-        x = np.array([r.states[state] for r in runs])
-        means, errors, curves = {}, {}, {}
-        xf = np.linspace(x.min(), x.max(), 101)
-        for ch in ("X", "Y", "N"):
-            y = np.array([r.coefficients[ch]["mean"] for r in runs])
-            se = np.array([r.coefficients[ch].error("mean") for r in runs])
-            means[ch], errors[ch] = y, se
-            terms = [d for d in analysis.results.derivatives if d.source == kind
-                     and d.name[0] == ch and set(parse_name(d.name).states) <= {state}]
-            if not terms or len(runs) <= len(terms):
-                continue
-            powers = [len(parse_name(d.name).states) for d in terms]
-            X = np.column_stack([x ** p for p in powers])
-            w = 1.0 / np.maximum(se, 1e-12 * max(np.abs(y).max(), 1e-300)) ** 2
-            if not np.all(np.isfinite(w)):
-                w = np.ones_like(y)  # runs without standard errors (summary tables)
-            fit = sm.WLS(y, X, weights=w).fit()
-            pred = fit.get_prediction(np.column_stack([xf ** p for p in powers]))
-            lo, hi = pred.conf_int(alpha=0.05).T
-            curves[ch] = (xf, pred.predicted_mean, lo, hi)
-        if kind == "static_drift":
-            # v' = -sin(beta): plotted against the drift angle beta in deg, v' on top
-            to_x = _beta_deg
-            xlabel, secondary = "drift angle beta (deg)", ("v' = -sin(beta) (-)", _v_prime,
-                                                              _beta_deg)
-        elif kind == "static_rudder":
-            to_x = np.degrees
-            xlabel, secondary = "rudder angle delta (deg)", None
-        else:
-            def to_x(a):
-                return a
-            xlabel, secondary = "r' = L / R (-)", None
-        curves = {ch: (to_x(c[0]), *c[1:]) for ch, c in curves.items()}
-        fig = plots.plot_static_fit(to_x(x), means, curves, xlabel=xlabel, errors=errors,
-                                    secondary=secondary,
-                                    title=f"{kind.replace('_', ' ')}: {cond}")
-        out.append((f"fit_{kind}", fig))
-    return out
+        powers = [len(parse_name(d.name).states) for d in terms]
+        X = np.column_stack([x ** p for p in powers])
+        w = 1.0 / np.maximum(se, 1e-12 * max(np.abs(y).max(), 1e-300)) ** 2
+        if not np.all(np.isfinite(w)):
+            w = np.ones_like(y)  # runs without standard errors (summary tables)
+        fit = sm.WLS(y, X, weights=w).fit()
+        pred = fit.get_prediction(np.column_stack([xf ** p for p in powers]))
+        lo, hi = pred.conf_int(alpha=0.05).T
+        curves[ch] = (xf, pred.predicted_mean, lo, hi)
+    if kind == "static_drift":
+        # v' = -sin(beta): plotted against the drift angle beta in deg, v' on top
+        to_x = _beta_deg
+        xlabel, secondary = "drift angle beta (deg)", ("v' = -sin(beta) (-)", _v_prime,
+                                                          _beta_deg)
+    elif kind == "static_rudder":
+        to_x = np.degrees
+        xlabel, secondary = "rudder angle delta (deg)", None
+    else:
+        def to_x(a):
+            return a
+        xlabel, secondary = "r' = L / R (-)", None
+    curves = {ch: (to_x(c[0]), *c[1:]) for ch, c in curves.items()}
+    return plots.plot_static_fit(to_x(x), means, curves, xlabel=xlabel, errors=errors,
+                                secondary=secondary,
+                                title=f"{kind.replace('_', ' ')}: {cond}")
 
 
 def _prepare(run, record, campaign: Campaign, options: Mapping):

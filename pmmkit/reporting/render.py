@@ -1,0 +1,215 @@
+"""Figures made and saved on every core: the plots of a command as one list of jobs.
+
+Drawing a figure is pure Python inside matplotlib (ticks, text, layout), one core each, and the
+figures of a command do not depend on one another. :class:`PlotJobs` collects them (a
+function that makes the figure, and the file it goes to) and :meth:`PlotJobs.run` makes and
+saves them in this process and in forked copies of it (``fork``: the children inherit the
+analysis and the figures' inputs, nothing is pickled but the paths written back). Every
+figure is drawn by the same code with the same matplotlib state whichever process draws it,
+so the files are the same as those of a serial run, byte for byte.
+
+The processes take the next job from a shared counter (the figures differ in cost). Serial,
+in this process, where forking is not safe or not worth it: a single figure or a single core,
+a platform without ``fork`` (or macOS, where system frameworks do not survive it), a
+backend other than Agg (a notebook's inline figures), other Python threads running, or
+``PMMKIT_PLOT_WORKERS=1``. A child that dies leaves its figures to this process.
+"""
+
+from __future__ import annotations
+
+import gc
+import os
+import sys
+import threading
+import traceback
+import warnings
+from collections.abc import Callable
+from contextlib import contextmanager
+from pathlib import Path
+
+import matplotlib
+
+from pmmkit._progress import step
+from pmmkit.reporting import plots
+
+__all__ = ["PlotJobs", "plot_workers"]
+
+
+def plot_workers(n_jobs: int) -> int:
+    """Processes to draw ``n_jobs`` figures with (1: serial, in this process).
+
+    The cores this process may run on, at most one per figure; ``PMMKIT_PLOT_WORKERS`` (an
+    integer >= 1) overrides the core count.
+    """
+    env = os.environ.get("PMMKIT_PLOT_WORKERS", "").strip()
+    if env:
+        try:
+            cores = max(int(env), 1)
+        except ValueError:
+            cores = 1
+    else:
+        try:
+            cores = len(os.sched_getaffinity(0))
+        except (AttributeError, OSError):
+            cores = os.cpu_count() or 1
+    if (cores < 2 or n_jobs < 2 or not sys.platform.startswith("linux")
+            or matplotlib.get_backend().lower() != "agg"
+            or threading.active_count() > 1):
+        return 1
+    return min(cores, n_jobs)
+
+
+class PlotJobs:
+    """Figures to make and save as PNG (and SVG), all at once on every core.
+
+    Parameters
+    ----------
+    dpi : int, optional
+        Resolution of the PNG files (default :data:`pmmkit.reporting.plots.DEFAULT_DPI`).
+    svg : bool
+        Write SVG files too.
+    progress : callable, optional
+        Called as each file is written (``plot <stem>``, step kind ``"plot"``).
+    """
+
+    def __init__(self, *, dpi: int | None = None, svg: bool = False, progress=None):
+        self.dpi = plots.DEFAULT_DPI if dpi is None else int(dpi)
+        self.svg = svg
+        self.progress = progress
+        self._jobs: list[tuple[Path, Callable, tuple, dict]] = []
+
+    def __len__(self) -> int:
+        return len(self._jobs)
+
+    def add(self, path: str | Path, make: Callable, *args, **kwargs) -> None:
+        """Queue ``make(*args, **kwargs)``, a Figure (or None: no file) saved to ``path``
+        (its suffix becomes .png)."""
+        self._jobs.append((Path(path), make, args, kwargs))
+
+    def run(self) -> list[Path]:
+        """Make and save every queued figure; the PNG files written, in the order queued.
+        The queue is emptied."""
+        jobs, self._jobs = self._jobs, []
+        n = plot_workers(len(jobs))
+        results = _run_parallel(jobs, n, self._do, self._done) if n > 1 else {}
+        for i in range(len(jobs)):  # serial, or what a child left (failed: fails here again)
+            if i not in results:
+                results[i] = self._done(jobs, i, self._do(jobs[i], capture=False))
+        return [Path(results[i]) for i in range(len(jobs)) if results[i] is not None]
+
+    def _do(self, job, capture: bool = True) -> tuple[str | None, list]:
+        """Make and save one figure: (the PNG path or None, the warnings it gave when
+        ``capture``, to be given again in the parent)."""
+        path, make, args, kwargs = job
+        if not capture:
+            with _young_garbage():
+                fig = make(*args, **kwargs)
+                out = None if fig is None else str(plots.save(fig, path, svg=self.svg,
+                                                             dpi=self.dpi))
+                del fig
+            return out, []
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            out = self._do(job, capture=False)[0]
+        return out, [(str(w.message), w.category, w.filename, w.lineno) for w in caught]
+
+    def _done(self, jobs, i: int, result) -> str | None:
+        out, caught = result
+        # the warnings again where the filters of the caller see them
+        for message, category, filename, lineno in caught:
+            warnings.warn_explicit(message, category, filename, lineno)
+        if out is not None:
+            step(self.progress, f"plot {Path(out).stem}", "plot")
+        return out
+
+
+@contextmanager
+def _young_garbage():
+    """The cyclic garbage collector off while a figure is made and saved, then one collection
+    of the youngest generation: a figure is some 50 000 objects in reference cycles, and
+    left to the collector's thresholds they set off full collections of every object of the
+    process (a fifth of the time of the demo's plots); collected once, after the figure is
+    closed, only the figure's own objects are looked at."""
+    if not gc.isenabled():
+        yield
+        return
+    gc.disable()
+    try:
+        yield
+    finally:
+        gc.enable()
+        gc.collect(0)
+
+
+def _run_parallel(jobs, n: int, do, done) -> dict:
+    """Jobs on this process and ``n - 1`` forked children; {index: done(result)} of the jobs
+    finished (a dead child's are missing)."""
+    import multiprocessing as mp  # deferred: only a parallel run needs it
+
+    ctx = mp.get_context("fork")
+    for stream in (sys.stdout, sys.stderr):  # a child flushes them as it exits
+        if stream is not None:
+            stream.flush()
+    counter = ctx.Value("i", 0)
+    children = []
+    for _ in range(n - 1):
+        recv, send = ctx.Pipe(duplex=False)
+        p = ctx.Process(target=_child, args=(jobs, counter, send, do), daemon=True)
+        p.start()
+        send.close()
+        children.append((p, recv))
+    results: dict = {}
+    open_ = list(children)
+
+    def drain(block: bool) -> None:
+        for item in list(open_):
+            p, recv = item
+            while block or recv.poll():
+                try:
+                    msg = recv.recv()
+                except (EOFError, OSError):  # the child is gone: its jobs are redone
+                    msg = None
+                if msg is None:
+                    open_.remove(item)
+                    break
+                i, ok, payload = msg
+                if ok:  # (a failed job is made again in this process, to raise there)
+                    results[i] = done(jobs, i, payload)
+
+    try:
+        while (i := _next(counter)) < len(jobs):
+            results[i] = done(jobs, i, do(jobs[i]))
+            drain(block=False)
+        drain(block=True)
+    finally:
+        _reap(children)
+    return results
+
+
+def _next(counter) -> int:
+    with counter.get_lock():
+        i = counter.value
+        counter.value += 1
+    return i
+
+
+def _child(jobs, counter, send, do) -> None:
+    try:
+        while (i := _next(counter)) < len(jobs):
+            try:
+                send.send((i, True, do(jobs[i])))
+            except Exception:  # noqa: BLE001 - made again by the parent, which raises it
+                send.send((i, False, traceback.format_exc()))
+                break
+        send.send(None)
+    finally:
+        send.close()
+
+
+def _reap(children) -> None:
+    for p, recv in children:
+        p.join(timeout=30)
+        if p.is_alive():
+            p.kill()
+            p.join()
+        recv.close()

@@ -20,6 +20,7 @@ benchmarks/results_plots.md.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import cProfile
 import os
 import platform
@@ -116,17 +117,23 @@ def time_jobs(todo, repeat: int, directory: Path) -> list[tuple[str, str, float,
     """(kind, name, median build ms, median save ms) of each job."""
     from pmmkit.reporting import plots
 
+    try:  # the garbage collector as PlotJobs has it while a figure is made (this tree)
+        from pmmkit.reporting.render import _young_garbage
+    except ImportError:  # an older tree
+        _young_garbage = contextlib.nullcontext
     rows = []
     for kind, name, make in todo:
         build, save = [], []
         for _ in range(repeat):
-            t0 = time.perf_counter()
-            fig = make()
-            t1 = time.perf_counter()
-            if fig is None:
-                break
-            plots.save(fig, directory / name)
-            t2 = time.perf_counter()
+            with _young_garbage():
+                t0 = time.perf_counter()
+                fig = make()
+                t1 = time.perf_counter()
+                if fig is None:
+                    break
+                plots.save(fig, directory / name)
+                t2 = time.perf_counter()
+                del fig
             build.append(t1 - t0)
             save.append(t2 - t1)
         if build:

@@ -622,66 +622,82 @@ class Study:
         if self.base is not None and not self.results:
             self.simulate(progress)
         out = Path(out)
-        # every figure of the study is drawn at once, on every core, before the report
-        jobs = _plot_jobs(dpi=dpi, svg=svg, progress=progress) if plots else None
+        comparison = self.compare()
         with atomic_directory(out) as tmp:
-            for key, (name, a) in zip(self.keys, self.analyses.items()):
-                d = tmp / key
-                d.mkdir()
-                self._write_condition(a, d, plots=plots, jobs=jobs)
-                if name in self.builds:
-                    (d / "model.json").write_text(json.dumps(json_ready(
-                        model_file(self.builds[name])), indent=2) + "\n", encoding="utf-8")
-                if "imo" in self.results.get(name, {}):
-                    (d / "imo.json").write_text(json.dumps(json_ready(
-                        {"model": self.models[name].name, "condition": self._condition(name),
-                         "imo": self.results[name]["imo"]}), indent=2) + "\n",
-                        encoding="utf-8")
-                for mkey, val in self.results.get(name, {}).items():
-                    if mkey == "imo":
-                        continue
-                    traj, ind = val
-                    md = d / mkey
-                    md.mkdir()
-                    traj.to_frame(0).to_csv(md / "trajectory.csv", index=False,
-                                            float_format="%.10g")
-                    doc = {"model": self.models[name].name, "maneuver": mkey,
-                           "condition": self._condition(name),
-                           "speed": speed_record(self.models[name], float(traj.U0[0])),
-                           **flat_indices(ind)}
-                    if mkey.startswith("turning"):
-                        doc["imo"] = self.results[name]["imo"]
-                    (md / "indices.json").write_text(json.dumps(json_ready(doc), indent=2)
-                                                     + "\n", encoding="utf-8")
-                    mc = self.monte_carlo.get(name, {}).get(mkey)
-                    if mc is not None:
-                        (md / "uncertainty.json").write_text(
-                            json.dumps(json_ready(mc.to_dict()), indent=2) + "\n",
-                            encoding="utf-8")
-                        mc.samples.to_csv(md / "samples.csv", index_label="sample",
-                                          float_format="%.10g")
-            cmp_dir = tmp / "comparison"
-            cmp_dir.mkdir()
-            tables = {"derivatives": self.compare()}
-            if len(self.analyses) > 1:
-                tables["derivative_changes"] = self.derivative_changes()
-            if self.results:
-                tables["indices"] = self.compare_indices()
-            if self.monte_carlo and len(self.monte_carlo) > 1:
-                tables["index_changes"] = self.index_changes()
-            for stem, frame in tables.items():
-                frame.to_csv(cmp_dir / f"{stem}.csv", index=frame.index.name is not None,
-                             float_format="%.6g")
-                (cmp_dir / f"{stem}.md").write_text(comparison_markdown(frame, stem),
-                                                    encoding="utf-8")
-                (cmp_dir / f"{stem}.tex").write_text(comparison_latex(frame, stem),
-                                                     encoding="utf-8")
-            if xlsx:
-                write_csv_workbook(tmp / "comparison.xlsx",
-                                   {stem: cmp_dir / f"{stem}.csv" for stem in tables})
+            for key in self.keys:
+                (tmp / key).mkdir()
+            jobs = None
             if plots:
-                self._plots(tmp / "plots", tables["derivatives"], jobs)
-                jobs.run()
+                # every figure of the study queued first, then drawn on every core while
+                # the tables are written (here and in forked helpers: render.PlotJobs)
+                from pmmkit.reporting.fit_plots import add_analysis_plots  # matplotlib: ~0.3 s
+
+                jobs = _plot_jobs(dpi=dpi, svg=svg, progress=progress)
+                for key, a in zip(self.keys, self.analyses.values()):
+                    if isinstance(a, CampaignAnalysis):  # (results read back: plots copied)
+                        add_analysis_plots(jobs, a, tmp / key / "plots")
+                self._plots(tmp / "plots", comparison, jobs)
+                jobs.start()
+            try:
+                for key, (name, a) in zip(self.keys, self.analyses.items()):
+                    d = tmp / key
+                    self._write_condition(a, d, plots=plots)
+                    if name in self.builds:
+                        (d / "model.json").write_text(json.dumps(json_ready(
+                            model_file(self.builds[name])), indent=2) + "\n", encoding="utf-8")
+                    if "imo" in self.results.get(name, {}):
+                        (d / "imo.json").write_text(json.dumps(json_ready(
+                            {"model": self.models[name].name, "condition": self._condition(name),
+                             "imo": self.results[name]["imo"]}), indent=2) + "\n",
+                            encoding="utf-8")
+                    for mkey, val in self.results.get(name, {}).items():
+                        if mkey == "imo":
+                            continue
+                        traj, ind = val
+                        md = d / mkey
+                        md.mkdir()
+                        traj.to_frame(0).to_csv(md / "trajectory.csv", index=False,
+                                                float_format="%.10g")
+                        doc = {"model": self.models[name].name, "maneuver": mkey,
+                               "condition": self._condition(name),
+                               "speed": speed_record(self.models[name], float(traj.U0[0])),
+                               **flat_indices(ind)}
+                        if mkey.startswith("turning"):
+                            doc["imo"] = self.results[name]["imo"]
+                        (md / "indices.json").write_text(json.dumps(json_ready(doc), indent=2)
+                                                         + "\n", encoding="utf-8")
+                        mc = self.monte_carlo.get(name, {}).get(mkey)
+                        if mc is not None:
+                            (md / "uncertainty.json").write_text(
+                                json.dumps(json_ready(mc.to_dict()), indent=2) + "\n",
+                                encoding="utf-8")
+                            mc.samples.to_csv(md / "samples.csv", index_label="sample",
+                                              float_format="%.10g")
+                cmp_dir = tmp / "comparison"
+                cmp_dir.mkdir()
+                tables = {"derivatives": comparison}
+                if len(self.analyses) > 1:
+                    tables["derivative_changes"] = self.derivative_changes()
+                if self.results:
+                    tables["indices"] = self.compare_indices()
+                if self.monte_carlo and len(self.monte_carlo) > 1:
+                    tables["index_changes"] = self.index_changes()
+                for stem, frame in tables.items():
+                    frame.to_csv(cmp_dir / f"{stem}.csv", index=frame.index.name is not None,
+                                 float_format="%.6g")
+                    (cmp_dir / f"{stem}.md").write_text(comparison_markdown(frame, stem),
+                                                        encoding="utf-8")
+                    (cmp_dir / f"{stem}.tex").write_text(comparison_latex(frame, stem),
+                                                         encoding="utf-8")
+                if xlsx:
+                    write_csv_workbook(tmp / "comparison.xlsx",
+                                       {stem: cmp_dir / f"{stem}.csv" for stem in tables})
+                if jobs is not None:
+                    jobs.wait()
+            except BaseException:
+                if jobs is not None:
+                    jobs.close()
+                raise
             (tmp / "study.json").write_text(json.dumps(json_ready(self._study_doc()), indent=2)
                                             + "\n", encoding="utf-8")
             if report:
@@ -692,18 +708,13 @@ class Study:
         return out
 
     @staticmethod
-    def _write_condition(analysis, directory: Path, *, plots: bool, jobs=None) -> None:
-        """A condition's derivative files and its fit plots queued on ``jobs``: written from a
-        campaign's analysis, carried over unchanged from results read back."""
-        if isinstance(analysis, CampaignAnalysis):
-            analysis.write(directory)
-            if plots:
-                # deferred: matplotlib costs ~0.3 s to import, not paid with --no-plots
-                from pmmkit.reporting.fit_plots import add_analysis_plots
-
-                add_analysis_plots(jobs, analysis, directory / "plots")
-            return
+    def _write_condition(analysis, directory: Path, *, plots: bool) -> None:
+        """A condition's derivative files: written from a campaign's analysis (its fit plots
+        are queued by :meth:`write`), carried over unchanged with their plots from results
+        read back."""
         analysis.write(directory)
+        if isinstance(analysis, CampaignAnalysis):
+            return
         src = _directory(analysis) / "plots"
         if plots and src.is_dir():
             shutil.copytree(src, directory / "plots")

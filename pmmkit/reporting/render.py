@@ -77,6 +77,7 @@ class PlotJobs:
         self.svg = svg
         self.progress = progress
         self._jobs: list[tuple[Path, Callable, tuple, dict]] = []
+        self._running = self._workers = None
 
     def __len__(self) -> int:
         return len(self._jobs)
@@ -89,13 +90,46 @@ class PlotJobs:
     def run(self) -> list[Path]:
         """Make and save every queued figure; the PNG files written, in the order queued.
         The queue is emptied."""
+        self.start()
+        return self.wait()
+
+    def start(self) -> None:
+        """Start the forked helpers on the queued figures (they begin at once), so that this
+        process can write other files meanwhile; :meth:`wait` then draws here too and
+        returns the files. Figures queued after this wait for the next start."""
+        if self._running is not None:
+            raise RuntimeError("PlotJobs.start: already started; wait() first")
         jobs, self._jobs = self._jobs, []
         n = plot_workers(len(jobs))
-        results = _run_parallel(jobs, n, self._do, self._done) if n > 1 else {}
+        self._running = jobs
+        self._workers = _Workers(jobs, n, self._do) if n > 1 else None
+
+    def wait(self) -> list[Path]:
+        """Make the started figures not yet made (here, with the helpers), wait for the
+        helpers; the PNG files written, in the order queued."""
+        if self._running is None:
+            self.start()
+        jobs, workers = self._running, self._workers
+        try:
+            results = {} if workers is None else workers.finish(
+                lambda i, result: self._done(jobs, i, result))
+        except BaseException:
+            self.close()
+            raise
+        if workers is not None:
+            workers.close(kill=False)  # (each has said it is done)
+        self._running = self._workers = None
         for i in range(len(jobs)):  # serial, or what a child left (failed: fails here again)
             if i not in results:
                 results[i] = self._done(jobs, i, self._do(jobs[i], capture=False))
         return [Path(results[i]) for i in range(len(jobs)) if results[i] is not None]
+
+    def close(self) -> None:
+        """Stop the helpers of :meth:`start` without waiting for their figures (after an
+        error); nothing when none runs."""
+        if self._workers is not None:
+            self._workers.close(kill=True)
+        self._running = self._workers = None
 
     def _do(self, job, capture: bool = True) -> tuple[str | None, list]:
         """Make and save one figure: (the PNG path or None, the warnings it gave when
@@ -141,49 +175,65 @@ def _young_garbage():
         gc.collect(0)
 
 
-def _run_parallel(jobs, n: int, do, done) -> dict:
-    """Jobs on this process and ``n - 1`` forked children; {index: done(result)} of the jobs
-    finished (a dead child's are missing)."""
-    import multiprocessing as mp  # deferred: only a parallel run needs it
+class _Workers:
+    """``n - 1`` forked children taking jobs from a shared counter, as this process does in
+    :meth:`finish`."""
 
-    ctx = mp.get_context("fork")
-    for stream in (sys.stdout, sys.stderr):  # a child flushes them as it exits
-        if stream is not None:
-            stream.flush()
-    counter = ctx.Value("i", 0)
-    children = []
-    for _ in range(n - 1):
-        recv, send = ctx.Pipe(duplex=False)
-        p = ctx.Process(target=_child, args=(jobs, counter, send, do), daemon=True)
-        p.start()
-        send.close()
-        children.append((p, recv))
-    results: dict = {}
-    open_ = list(children)
+    def __init__(self, jobs, n: int, do):
+        import multiprocessing as mp  # deferred: only a parallel run needs it
 
-    def drain(block: bool) -> None:
-        for item in list(open_):
-            p, recv = item
-            while block or recv.poll():
-                try:
-                    msg = recv.recv()
-                except (EOFError, OSError):  # the child is gone: its jobs are redone
-                    msg = None
-                if msg is None:
-                    open_.remove(item)
-                    break
-                i, ok, payload = msg
-                if ok:  # (a failed job is made again in this process, to raise there)
-                    results[i] = done(jobs, i, payload)
+        ctx = mp.get_context("fork")
+        for stream in (sys.stdout, sys.stderr):  # a child flushes them as it exits
+            if stream is not None:
+                stream.flush()
+        self.jobs, self.do = jobs, do
+        self.counter = ctx.Value("i", 0)
+        self.children = []
+        for _ in range(n - 1):
+            recv, send = ctx.Pipe(duplex=False)
+            p = ctx.Process(target=_child, args=(jobs, self.counter, send, do), daemon=True)
+            p.start()
+            send.close()
+            self.children.append((p, recv))
 
-    try:
-        while (i := _next(counter)) < len(jobs):
-            results[i] = done(jobs, i, do(jobs[i]))
+    def finish(self, done) -> dict:
+        """Jobs here until none is left, then the children's; {index: done(index, result)} of
+        the jobs finished (a dead child's, or a failed one, are missing)."""
+        results: dict = {}
+        open_ = list(self.children)
+
+        def drain(block: bool) -> None:
+            for item in list(open_):
+                recv = item[1]
+                while block or recv.poll():
+                    try:
+                        msg = recv.recv()
+                    except (EOFError, OSError):  # the child is gone: its jobs are redone
+                        msg = None
+                    if msg is None:
+                        open_.remove(item)
+                        break
+                    i, ok, payload = msg
+                    if ok:  # (a failed job is made again in this process, to raise there)
+                        results[i] = done(i, payload)
+
+        while (i := _next(self.counter)) < len(self.jobs):
+            results[i] = done(i, self.do(self.jobs[i]))
             drain(block=False)
         drain(block=True)
-    finally:
-        _reap(children)
-    return results
+        return results
+
+    def close(self, kill: bool) -> None:
+        """Wait for the children (``kill``: end them first)."""
+        for p, recv in self.children:
+            if kill:
+                p.kill()
+            p.join(timeout=30)
+            if p.is_alive():
+                p.kill()
+                p.join()
+            recv.close()
+        self.children = []
 
 
 def _next(counter) -> int:
@@ -204,12 +254,3 @@ def _child(jobs, counter, send, do) -> None:
         send.send(None)
     finally:
         send.close()
-
-
-def _reap(children) -> None:
-    for p, recv in children:
-        p.join(timeout=30)
-        if p.is_alive():
-            p.kill()
-            p.join()
-        recv.close()

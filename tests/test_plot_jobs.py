@@ -89,5 +89,23 @@ def test_started_jobs_can_be_stopped(tmp_path, monkeypatch):
 def test_serial_where_forking_is_not_safe(monkeypatch):
     monkeypatch.delenv("PMMKIT_PLOT_WORKERS", raising=False)
     assert render.plot_workers(1) == 1
-    monkeypatch.setattr(render.threading, "active_count", lambda: 2)
-    assert render.plot_workers(10) == 1
+    monkeypatch.setenv("PMMKIT_PLOT_WORKERS", "2")
+    assert render.plot_workers(10) == 2
+    import threading
+
+    stop = threading.Event()
+    t = threading.Thread(target=stop.wait, daemon=False)
+    t.start()
+    try:
+        assert render.plot_workers(10) == 1  # a thread that may hold a lock: serial
+    finally:
+        stop.set()
+        t.join()
+    d = threading.Thread(target=stop.wait, daemon=True)  # (a progress bar's monitor)
+    stop.clear()
+    d.start()
+    try:
+        assert render.plot_workers(10) == 2
+    finally:
+        stop.set()
+        d.join()

@@ -10,9 +10,11 @@ so the files are the same as those of a serial run, byte for byte.
 
 The processes take the next job from a shared counter (the figures differ in cost). Serial,
 in this process, where forking is not safe or not worth it: a single figure or a single core,
-a platform without ``fork`` (or macOS, where system frameworks do not survive it), a
-backend other than Agg (a notebook's inline figures), other Python threads running, or
-``PMMKIT_PLOT_WORKERS=1``. A child that dies leaves its figures to this process.
+a platform without ``fork`` (or macOS, where system frameworks do not survive it), a backend
+other than Agg (a notebook's inline figures), other Python threads running (daemon threads
+aside, such as a progress bar's monitor), or ``PMMKIT_PLOT_WORKERS=1``. A child that dies
+leaves its figures to this process. While a figure is made the cyclic garbage collector
+waits (:func:`_young_garbage`).
 """
 
 from __future__ import annotations
@@ -53,10 +55,17 @@ def plot_workers(n_jobs: int) -> int:
         except (AttributeError, OSError):
             cores = os.cpu_count() or 1
     if (cores < 2 or n_jobs < 2 or not sys.platform.startswith("linux")
-            or matplotlib.get_backend().lower() != "agg"
-            or threading.active_count() > 1):
+            or matplotlib.get_backend().lower() != "agg" or _threads_running()):
         return 1
     return min(cores, n_jobs)
+
+
+def _threads_running() -> bool:
+    """Python threads besides this one that may hold a lock a child needs: any but daemon
+    threads (a progress bar's monitor sleeps in one)."""
+    main = threading.main_thread()
+    return threading.current_thread() is not main or any(
+        t is not main and not t.daemon for t in threading.enumerate())
 
 
 class PlotJobs:
@@ -192,7 +201,9 @@ class _Workers:
         for _ in range(n - 1):
             recv, send = ctx.Pipe(duplex=False)
             p = ctx.Process(target=_child, args=(jobs, self.counter, send, do), daemon=True)
-            p.start()
+            with warnings.catch_warnings():  # (Python >= 3.12 warns of any daemon thread)
+                warnings.filterwarnings("ignore", "This process", DeprecationWarning)
+                p.start()
             send.close()
             self.children.append((p, recv))
 

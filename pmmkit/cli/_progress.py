@@ -12,7 +12,8 @@ import sys
 
 # tqdm is imported where a bar is drawn (never for 'pmmkit --help' or a pipe).
 
-__all__ = ["Progress", "add_output_flags", "add_plot_flags", "active_bar", "output_level"]
+__all__ = ["Progress", "add_output_flags", "add_plot_flags", "active_bar", "output_level",
+           "preload_plots"]
 
 # The bar on screen (at most one), for the warning printer of pmmkit.cli.
 _ACTIVE: list = []
@@ -35,6 +36,28 @@ def add_plot_flags(parser) -> None:
     parser.add_argument("--dpi", type=_dpi, metavar="N", default=None,
                         help="resolution of the PNG plots, dots per inch (default 120; 50-600)")
     parser.add_argument("--svg", action="store_true", help="write every plot as SVG too")
+
+
+def preload_plots():
+    """Import the plotting modules (matplotlib, ~0.3 s) in a daemon thread while the command
+    computes; returns the thread, to ``join()`` before the first plot.
+
+    The analysis spends most of its time in numpy, which lets the import run meanwhile.
+    Started after the command's own imports (the analysis then imports nothing), so the two
+    threads never import the same modules at once. A failure is left to the import the plots
+    make themselves.
+    """
+    import threading
+
+    def load():
+        try:
+            import pmmkit.reporting.render  # noqa: F401 - matplotlib, the Agg backend, PIL
+        except Exception:  # noqa: BLE001 - raised again by the plots' own import
+            pass
+
+    thread = threading.Thread(target=load, name="pmmkit-preload-plots", daemon=True)
+    thread.start()
+    return thread
 
 
 def _dpi(text: str) -> int:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from pmmkit.cli import _help
-from pmmkit.cli._progress import Progress, add_output_flags, add_plot_flags
+from pmmkit.cli._progress import Progress, add_output_flags, add_plot_flags, preload_plots
 from pmmkit.kinds import YAW_MECHANISMS
 
 # The stages are imported inside the command's functions: 'pmmkit --help' loads none of them.
@@ -151,6 +151,7 @@ def _run(args) -> int:
     kinds = len({r.kind for r in campaign.runs if not r.is_periodic})
     cost = (STEP_COSTS["run"] * (len(campaign.runs) + len(campaign.tables))
             + (0 if args.no_plots else STEP_COSTS["plot"] * (pmm + kinds)))
+    preload = None if args.no_plots else preload_plots()
     with Progress(cost, "analyse", quiet=args.quiet, verbose=args.verbose) as progress:
         analysis = analyse_campaign(campaign, overrides=overrides,
                                     progress=lambda lab: progress(f"loaded {lab}",
@@ -162,6 +163,7 @@ def _run(args) -> int:
             if args.xlsx:
                 write_xlsx(tmp)
             if not args.no_plots:
+                preload.join()
                 from pmmkit.reporting.fit_plots import plot_analysis
 
                 plot_analysis(analysis, tmp / "plots", progress=progress, dpi=args.dpi,

@@ -6,7 +6,7 @@ import json
 import math
 
 from pmmkit.cli import _help
-from pmmkit.cli._progress import Progress, add_output_flags, add_plot_flags
+from pmmkit.cli._progress import Progress, add_output_flags, add_plot_flags, preload_plots
 
 # The stages are imported inside the command's functions: 'pmmkit --help' loads none of them.
 
@@ -120,9 +120,12 @@ def _run(args) -> int:
     study = Study(campaigns, base="s175", manoeuvres=demo_manoeuvres(),
                   title="pmmkit demo: S175 in deep, shallow and shallow-wave conditions")
     cost = study.progress_total(plots=not args.no_plots)
+    preload = None if args.no_plots else preload_plots()
     with Progress(cost, "demo", quiet=args.quiet, verbose=args.verbose) as progress:
         study.analyse(progress)
         study.simulate(progress)
+        if preload is not None:
+            preload.join()
         with warnings.catch_warnings():  # (the seed model's own rudder-range warnings)
             warnings.simplefilter("ignore", PmmkitWarning)
             study.notes = [seed_note(study), WAVES_NOTE]

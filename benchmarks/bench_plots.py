@@ -12,9 +12,9 @@ the sum over the demo's figures of that kind. ``--profile NAME`` prints a cProfi
 figures whose name starts with NAME. ``--out DIR`` keeps the PNG files (to compare two trees
 pixel by pixel: ``--compare DIR_A DIR_B``).
 
-The whole-process figures of the issue (``pmmkit demo``, ``analyze``, ``simulate`` with and
-without plots, A/B against another tree) are measured from outside, see
-benchmarks/results_plots.md.
+``--whole TREE_A TREE_B [--runs 5]`` times the whole processes of the issue (``pmmkit demo``,
+``analyze`` of the bundled s175_deep_calm, ``simulate s175 --rudder 10``, each with and without
+plots) with each tree on the path in turn; results in benchmarks/results_plots.md.
 """
 
 from __future__ import annotations
@@ -193,6 +193,57 @@ def _tree() -> Path:
     return Path(pmmkit.__file__).resolve().parent.parent
 
 
+#: the whole processes of issue 24 (arguments after ``pmmkit``; OUT is replaced each run)
+COMMANDS = {
+    "demo": ["demo", "--out", "OUT", "-q"],
+    "demo --no-plots": ["demo", "--out", "OUT", "-q", "--no-plots"],
+    "analyze": ["analyze", "CAMPAIGN", "--out", "OUT", "-q"],
+    "analyze --no-plots": ["analyze", "CAMPAIGN", "--out", "OUT", "-q", "--no-plots"],
+    "simulate": ["simulate", "s175", "--rudder", "10", "--out", "OUT", "-q"],
+    "simulate --no-plots": ["simulate", "s175", "--rudder", "10", "--out", "OUT", "-q",
+                            "--no-plots"],
+}
+
+
+def whole(trees: list[Path], runs: int) -> int:
+    """Each command of :data:`COMMANDS` in a fresh process per tree, the trees in turn (A B A
+    B ...); median wall and CPU seconds (user + system of the process and its children,
+    ``os.wait4``) per tree and the ratio to the first tree."""
+    import shutil
+    import subprocess
+
+    campaign = Path(__file__).resolve().parent.parent / "datasets" / "campaigns" / \
+        "s175_deep_calm" / "campaign.toml"
+    print(f"| command | {' | '.join(f'{t} wall (s) | cpu (s)' for t in trees)} | "
+          f"wall {trees[-1].name} / {trees[0].name} |")
+    print("|---|" + "---:|---:|" * len(trees) + "---:|")
+    with tempfile.TemporaryDirectory() as tmp:
+        for name, args in COMMANDS.items():
+            wall = {t: [] for t in trees}
+            cpu = {t: [] for t in trees}
+            for _ in range(runs):
+                for t in trees:
+                    out = Path(tmp) / "out"
+                    shutil.rmtree(out, ignore_errors=True)
+                    argv = [a.replace("OUT", str(out)).replace("CAMPAIGN", str(campaign))
+                            for a in args]
+                    env = {**os.environ, "PYTHONPATH": str(t)}
+                    t0 = time.perf_counter()
+                    proc = subprocess.Popen([sys.executable, "-m", "pmmkit", *argv], env=env,
+                                            stdout=subprocess.DEVNULL,
+                                            stderr=subprocess.DEVNULL)
+                    _, status, usage = os.wait4(proc.pid, 0)
+                    wall[t].append(time.perf_counter() - t0)
+                    # the process's own CPU and that of the children it waited for
+                    cpu[t].append(usage.ru_utime + usage.ru_stime)
+            med = {t: (statistics.median(wall[t]), statistics.median(cpu[t])) for t in trees}
+            ratio = med[trees[-1]][0] / med[trees[0]][0]
+            print(f"| `pmmkit {name}` | "
+                  + " | ".join(f"{med[t][0]:.2f} | {med[t][1]:.2f}" for t in trees)
+                  + f" | {ratio:.2f} |", flush=True)
+    return 0
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeat", type=int, default=3)
@@ -202,9 +253,14 @@ def main(argv=None) -> int:
     ap.add_argument("--lines", type=int, default=45, help="lines of the profile")
     ap.add_argument("--out", type=Path, default=None, help="keep the PNG files here")
     ap.add_argument("--compare", nargs=2, type=Path, metavar=("DIR_A", "DIR_B"))
+    ap.add_argument("--whole", nargs="+", type=Path, metavar="TREE",
+                    help="time the whole processes of the issue with each tree on the path")
+    ap.add_argument("--runs", type=int, default=5, help="runs per tree (--whole)")
     args = ap.parse_args(argv)
     if args.compare:
         return compare(*args.compare)
+    if args.whole:
+        return whole(args.whole, args.runs)
     t0 = time.perf_counter()
     study = demo_study()
     todo = [j for j in jobs(study) if j[1].split("/")[-1].startswith(args.only)

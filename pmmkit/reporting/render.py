@@ -158,12 +158,26 @@ class PlotJobs:
 
     def _done(self, jobs, i: int, result) -> str | None:
         out, caught = result
-        # the warnings again where the filters of the caller see them
+        # the warnings again where the filters of the caller see them, as from the module
+        # that gave them (its registry: a warning shown once is shown once here too)
         for message, category, filename, lineno in caught:
-            warnings.warn_explicit(message, category, filename, lineno)
+            module = _module_of(filename)
+            warnings.warn_explicit(
+                message, category, filename, lineno,
+                module=None if module is None else module.__name__,
+                registry=None if module is None else
+                vars(module).setdefault("__warningregistry__", {}))
         if out is not None:
             step(self.progress, f"plot {Path(out).stem}", "plot")
         return out
+
+
+def _module_of(filename: str):
+    """The loaded module of a source file, or None."""
+    for module in list(sys.modules.values()):
+        if getattr(module, "__file__", None) == filename:
+            return module
+    return None
 
 
 @contextmanager

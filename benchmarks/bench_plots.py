@@ -7,7 +7,8 @@ manoeuvres) is analysed and simulated once; then every figure the demo, ``analyz
 ``simulate`` write is made and saved ``--repeat`` times in this process, through the public
 plot functions only (so the same script times an older tree: ``PYTHONPATH=/work/main python
 benchmarks/bench_plots.py``). Per figure: the median time to build it (the plot function)
-and to save it (draw + PNG, :func:`pmmkit.reporting.plots.save`), in ms; per kind of figure
+and to save it (draw + PNG, :func:`pmmkit.reporting.plots.save`), in ms of CPU time of the
+process (serial; a shared machine's load does not enter it); per kind of figure
 the sum over the demo's figures of that kind. ``--profile NAME`` prints a cProfile of the
 figures whose name starts with NAME. ``--out DIR`` keeps the PNG files (to compare two trees
 pixel by pixel: ``--compare DIR_A DIR_B``).
@@ -113,8 +114,10 @@ def jobs(study) -> list[tuple[str, str, object]]:
     return out
 
 
-def time_jobs(todo, repeat: int, directory: Path) -> list[tuple[str, str, float, float]]:
-    """(kind, name, median build ms, median save ms) of each job."""
+def time_jobs(todo, repeat: int, directory: Path,
+              clock=time.process_time) -> list[tuple[str, str, float, float]]:
+    """(kind, name, mean build ms, mean save ms) of each job, CPU time of this process
+    (``clock``: a shared machine's load does not enter it)."""
     from pmmkit.reporting import plots
 
     try:  # the garbage collector as PlotJobs has it while a figure is made (this tree)
@@ -125,20 +128,22 @@ def time_jobs(todo, repeat: int, directory: Path) -> list[tuple[str, str, float,
     for kind, name, make in todo:
         build, save = [], []
         for _ in range(repeat):
+            t0 = clock()
             with _young_garbage():
-                t0 = time.perf_counter()
                 fig = make()
-                t1 = time.perf_counter()
+                t1 = clock()
                 if fig is None:
                     break
                 plots.save(fig, directory / name)
-                t2 = time.perf_counter()
                 del fig
+            t2 = clock()  # (the collection after the figure counted in its save)
             build.append(t1 - t0)
             save.append(t2 - t1)
         if build:
-            rows.append((kind, name, 1e3 * statistics.median(build),
-                         1e3 * statistics.median(save)))
+            # the mean, not the median: a full collection of the garbage collector is part
+            # of the cost of the figures that set it off
+            rows.append((kind, name, 1e3 * statistics.fmean(build),
+                         1e3 * statistics.fmean(save)))
     return rows
 
 
@@ -280,7 +285,7 @@ def main(argv=None) -> int:
             return 0
         time_jobs(todo[:1], 1, directory)  # the first figure loads the fonts: not counted
         rows = time_jobs(todo, args.repeat, directory)
-    print(f"Per-plot cost on the demo's data (median of {args.repeat}; Python "
+    print(f"Per-plot CPU time on the demo's data (mean of {args.repeat}; Python "
           f"{platform.python_version()}, {platform.platform()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.2f}; tree {_tree()})")
     print()

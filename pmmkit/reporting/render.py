@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import gc
 import os
+import signal
 import sys
 import threading
 import traceback
@@ -215,10 +216,15 @@ class _Workers:
         for _ in range(n - 1):
             recv, send = ctx.Pipe(duplex=False)
             p = ctx.Process(target=_child, args=(jobs, self.counter, send, do), daemon=True)
-            with warnings.catch_warnings():  # (Python >= 3.12 warns of any daemon thread)
-                warnings.filterwarnings("ignore", "This process", DeprecationWarning)
-                p.start()
-            send.close()
+            try:
+                with warnings.catch_warnings():  # (Python >= 3.12 warns of any daemon thread)
+                    warnings.filterwarnings("ignore", "This process", DeprecationWarning)
+                    p.start()
+            except OSError:  # no process to be had: the figures are drawn with fewer
+                recv.close()
+                break
+            finally:
+                send.close()
             self.children.append((p, recv))
 
     def finish(self, done) -> dict:
@@ -269,6 +275,8 @@ def _next(counter) -> int:
 
 
 def _child(jobs, counter, send, do) -> None:
+    # Ctrl-C is the parent's: it ends the children (no traceback from each)
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
         while (i := _next(counter)) < len(jobs):
             try:

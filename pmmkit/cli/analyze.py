@@ -159,15 +159,27 @@ def _run(args) -> int:
         with atomic_directory(args.out) as tmp:
             if args.verbose:
                 print("pmmkit: writing derivative tables and plots", file=sys.stderr, flush=True)
-            analysis.write(tmp)
-            if args.xlsx:
-                write_xlsx(tmp)
+            jobs = None
             if not args.no_plots:
                 preload.join()
-                from pmmkit.reporting.fit_plots import plot_analysis
+                from pmmkit.reporting.fit_plots import add_analysis_plots
+                from pmmkit.reporting.render import PlotJobs
 
-                plot_analysis(analysis, tmp / "plots", progress=progress, dpi=args.dpi,
-                              svg=args.svg)
+                # the plots drawn on every core (fit_plots.plot_analysis), started before the
+                # tables are written so that those are written meanwhile
+                jobs = PlotJobs(dpi=args.dpi, svg=args.svg, progress=progress)
+                add_analysis_plots(jobs, analysis, tmp / "plots")
+                jobs.start()
+            try:
+                analysis.write(tmp)
+                if args.xlsx:
+                    write_xlsx(tmp)
+                if jobs is not None:
+                    jobs.wait()
+            except BaseException:
+                if jobs is not None:
+                    jobs.close()
+                raise
     if not args.quiet:
         print(compact_summary(analysis.results))
     print(f"derivatives written to {args.out}")

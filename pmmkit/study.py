@@ -633,10 +633,11 @@ class Study:
                 from pmmkit.reporting.fit_plots import add_analysis_plots  # matplotlib: ~0.3 s
 
                 jobs = _plot_jobs(dpi=dpi, svg=svg, progress=progress)
+                # the study's own figures first: the costliest, so that the cores end together
+                self._plots(tmp / "plots", comparison, jobs)
                 for key, a in zip(self.keys, self.analyses.values()):
                     if isinstance(a, CampaignAnalysis):  # (results read back: plots copied)
                         add_analysis_plots(jobs, a, tmp / key / "plots")
-                self._plots(tmp / "plots", comparison, jobs)
                 jobs.start()
             try:
                 for key, (name, a) in zip(self.keys, self.analyses.items()):

@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from pmmkit.cli import _help
-from pmmkit.cli._progress import Progress, add_output_flags, add_plot_flags
+from pmmkit.cli._progress import Progress, add_output_flags, add_plot_flags, preload_plots
 from pmmkit.kinds import YAW_MECHANISMS
 
 # The stages are imported inside the command's functions: 'pmmkit --help' loads none of them.
@@ -151,6 +151,7 @@ def _run(args) -> int:
     kinds = len({r.kind for r in campaign.runs if not r.is_periodic})
     cost = (STEP_COSTS["run"] * (len(campaign.runs) + len(campaign.tables))
             + (0 if args.no_plots else STEP_COSTS["plot"] * (pmm + kinds)))
+    preload = None if args.no_plots else preload_plots()
     with Progress(cost, "analyse", quiet=args.quiet, verbose=args.verbose) as progress:
         analysis = analyse_campaign(campaign, overrides=overrides,
                                     progress=lambda lab: progress(f"loaded {lab}",
@@ -158,14 +159,27 @@ def _run(args) -> int:
         with atomic_directory(args.out) as tmp:
             if args.verbose:
                 print("pmmkit: writing derivative tables and plots", file=sys.stderr, flush=True)
-            analysis.write(tmp)
-            if args.xlsx:
-                write_xlsx(tmp)
+            jobs = None
             if not args.no_plots:
-                from pmmkit.reporting.fit_plots import plot_analysis
+                preload.join()
+                from pmmkit.reporting.fit_plots import add_analysis_plots
+                from pmmkit.reporting.render import PlotJobs
 
-                plot_analysis(analysis, tmp / "plots", progress=progress, dpi=args.dpi,
-                              svg=args.svg)
+                # the plots drawn on every core (fit_plots.plot_analysis), started before the
+                # tables are written so that those are written meanwhile
+                jobs = PlotJobs(dpi=args.dpi, svg=args.svg, progress=progress)
+                add_analysis_plots(jobs, analysis, tmp / "plots")
+                jobs.start()
+            try:
+                analysis.write(tmp)
+                if args.xlsx:
+                    write_xlsx(tmp)
+                if jobs is not None:
+                    jobs.wait()
+            except BaseException:
+                if jobs is not None:
+                    jobs.close()
+                raise
     if not args.quiet:
         print(compact_summary(analysis.results))
     print(f"derivatives written to {args.out}")

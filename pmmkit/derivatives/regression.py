@@ -277,7 +277,10 @@ class _WLSFit:
                           "uniquely determined.", SingularMatrixWarning, stacklevel=3)
         self.params = np.dot(pinv_wexog, wendog)
         wresid = wendog - np.dot(wexog, self.params)
-        self._scale = np.dot(wresid, wresid) / (float(wexog.shape[0]) - rank)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # no residual degree of freedom: inf or nan, as statsmodels' scale, said by the
+            # callers that read a standard error from it (not a numpy warning here)
+            self._scale = np.dot(wresid, wresid) / (float(wexog.shape[0]) - rank)
         self.resid = y - np.dot(X, self.params)
 
     def cov_params(self) -> np.ndarray:

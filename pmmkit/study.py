@@ -12,6 +12,7 @@ top of the pipeline: it imports every stage, none imports it.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import json
 import math
@@ -638,8 +639,7 @@ class Study:
                 for key, a in zip(self.keys, self.analyses.values()):
                     if isinstance(a, CampaignAnalysis):  # (results read back: plots copied)
                         add_analysis_plots(jobs, a, tmp / key / "plots")
-                jobs.start()
-            try:
+            with contextlib.nullcontext() if jobs is None else jobs.drawing():
                 for key, (name, a) in zip(self.keys, self.analyses.items()):
                     d = tmp / key
                     self._write_condition(a, d, plots=plots)
@@ -693,12 +693,6 @@ class Study:
                 if xlsx:
                     write_csv_workbook(tmp / "comparison.xlsx",
                                        {stem: cmp_dir / f"{stem}.csv" for stem in tables})
-                if jobs is not None:
-                    jobs.wait()
-            except BaseException:
-                if jobs is not None:
-                    jobs.close()
-                raise
             (tmp / "study.json").write_text(json.dumps(json_ready(self._study_doc()), indent=2)
                                             + "\n", encoding="utf-8")
             if report:

@@ -86,6 +86,24 @@ def test_started_jobs_can_be_stopped(tmp_path, monkeypatch):
     assert jobs.wait() == []  # nothing queued any more
 
 
+def test_drawing_while_the_body_runs(tmp_path, monkeypatch):
+    """``with jobs.drawing():`` the files exist when the body ends; a body that raises ends the
+    helpers, and the error is the body's."""
+    monkeypatch.setenv("PMMKIT_PLOT_WORKERS", "2")
+    jobs = render.PlotJobs(dpi=50)
+    _queue(jobs, tmp_path / "ok")
+    with jobs.drawing():
+        (tmp_path / "table.csv").write_text("x\n")
+    assert sorted(p.name for p in (tmp_path / "ok").iterdir()) == [f"z{k}.png"
+                                                                     for k in range(5)]
+    for k in range(4):
+        jobs.add(tmp_path / "bad" / f"z{k}", _zigzag, k)
+    with pytest.raises(KeyError, match="the body's"):
+        with jobs.drawing():
+            raise KeyError("the body's")
+    assert jobs._workers is None and jobs.wait() == []  # helpers ended, nothing left
+
+
 def test_serial_where_forking_is_not_safe(monkeypatch):
     monkeypatch.delenv("PMMKIT_PLOT_WORKERS", raising=False)
     assert render.plot_workers(1) == 1

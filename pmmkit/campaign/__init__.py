@@ -8,7 +8,7 @@ standard uncertainties of the instruments, settings and model; ``facility_table`
 number, client, author, sign-off and test dates.
 """
 
-import importlib
+from pmmkit._lazy import lazy_names
 
 #: Name -> the module of the package that defines it (loaded when the name is first used, so
 #: that ``import pmmkit.campaign.setup_table`` does not load the campaign reader).
@@ -23,13 +23,4 @@ _EXPORTS = {**dict.fromkeys(("Campaign", "Condition", "Waves", "Run", "Table", "
 __all__ = list(_EXPORTS)
 
 
-def __getattr__(name):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _EXPORTS, __all__)

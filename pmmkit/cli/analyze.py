@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import sys
 
 from pmmkit.cli import _help
@@ -169,17 +170,10 @@ def _run(args) -> int:
                 # tables are written so that those are written meanwhile
                 jobs = PlotJobs(dpi=args.dpi, svg=args.svg, progress=progress)
                 add_analysis_plots(jobs, analysis, tmp / "plots")
-                jobs.start()
-            try:
+            with contextlib.nullcontext() if jobs is None else jobs.drawing():
                 analysis.write(tmp)
                 if args.xlsx:
                     write_xlsx(tmp)
-                if jobs is not None:
-                    jobs.wait()
-            except BaseException:
-                if jobs is not None:
-                    jobs.close()
-                raise
     if not args.quiet:
         print(compact_summary(analysis.results))
     print(f"derivatives written to {args.out}")

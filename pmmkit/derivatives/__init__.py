@@ -16,7 +16,7 @@ ship's particulars) and ``driver`` (campaign -> table and files).
 """
 
 
-import importlib
+from pmmkit._lazy import lazy_names
 
 #: Name -> the module of the package that defines it, loaded when the name is first used: a
 #: table read back for a model (``import pmmkit.derivatives.table``) does not load the
@@ -33,13 +33,4 @@ __all__ = ["analyse_campaign", "CampaignAnalysis", "analyse_runs", "analyse_run"
            "PreparedRun", "RunLike", "prepare_run", "DERIVATIVE_COLUMNS"]
 
 
-def __getattr__(name):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _EXPORTS, __all__)

@@ -10,7 +10,7 @@ and restart merging are in :mod:`~pmmkit.io.assemble`, the sum of several patche
 :mod:`~pmmkit.io.parts`.
 """
 
-import importlib
+from pmmkit._lazy import lazy_names
 
 #: Name -> the module of the package that defines it, loaded when the name is first used: a
 #: module that needs one reader's helper (``pmmkit.io.workbook``, ``pmmkit.io.spec``) does not
@@ -21,13 +21,4 @@ _EXPORTS = {"LAYOUTS": "detect", "detect_layout": "detect", "load_record": "load
 __all__ = ["load_record", "ChannelSpec", "detect_layout", "LAYOUTS", "QUANTITIES"]
 
 
-def __getattr__(name):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f"{__name__}.{_EXPORTS[name]}"), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_names(__name__, _EXPORTS, __all__)

@@ -134,6 +134,19 @@ class PlotJobs:
                 results[i] = self._done(jobs, i, self._do(jobs[i], capture=False))
         return [Path(results[i]) for i in range(len(jobs)) if results[i] is not None]
 
+    @contextmanager
+    def drawing(self):
+        """The queued figures drawn while the body of the ``with`` runs: :meth:`start` on
+        entry, :meth:`wait` when the body ends, :meth:`close` (the helpers stopped, nothing
+        waited for) when it raises."""
+        self.start()
+        try:
+            yield self
+        except BaseException:
+            self.close()
+            raise
+        self.wait()
+
     def close(self) -> None:
         """Stop the helpers of :meth:`start` without waiting for their figures (after an
         error); nothing when none runs."""

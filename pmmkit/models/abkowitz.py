@@ -50,7 +50,7 @@ from pmmkit import _validate
 from pmmkit.conventions import denominator, parse_name
 from pmmkit.errors import InputError
 from pmmkit.models.base import (ManoeuvringModel, Operation, Prepared, check_keys, check_speed,
-                                number)
+                                forces_of_stacked, number)
 from pmmkit.models.terms import MAX_COEFFICIENT, Polynomial
 from pmmkit.ship import Ship
 
@@ -322,10 +322,7 @@ class AbkowitzModel(ManoeuvringModel):
                 N += a
             return F
 
-        def forces(u, v, r, delta, idx=None):
-            F = stacked(u, v, r, delta, idx)
-            return F[0], F[1], F[2]
-        forces.stacked = stacked
+        forces = forces_of_stacked(stacked)
 
         def scalar_forces(i):
             f = poly.scalar(i)

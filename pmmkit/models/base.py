@@ -36,9 +36,20 @@ from pmmkit.models.coverage import Coverage
 from pmmkit.ship import Ship
 
 __all__ = ["ManoeuvringModel", "Prepared", "Operation", "KNOT", "number", "check_keys",
-           "SCALAR_MATH", "ARRAY_MATH"]
+           "SCALAR_MATH", "ARRAY_MATH", "forces_of_stacked"]
 
 KNOT = 1852.0 / 3600.0  # m/s
+
+
+def forces_of_stacked(stacked):
+    """``forces(u, v, r, delta, idx=None) -> (X, Y, N)`` of a function that gives the three
+    forces as one (3, k) array; that function kept as ``forces.stacked``, which
+    :meth:`Prepared.accelerations_into` uses without splitting the array."""
+    def forces(u, v, r, delta, idx=None):
+        F = stacked(u, v, r, delta, idx)
+        return F[0], F[1], F[2]
+    forces.stacked = stacked
+    return forces
 
 #: The elementwise functions the force models use, for numpy arrays and for Python floats, so
 #: one implementation of the physics serves batch runs and fast single runs.

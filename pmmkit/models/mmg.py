@@ -39,7 +39,7 @@ import numpy as np
 
 from pmmkit.errors import InputError
 from pmmkit.models.base import (ARRAY_MATH, SCALAR_MATH, ManoeuvringModel, Operation, Prepared,
-                                check_keys, number)
+                                check_keys, forces_of_stacked, number)
 from pmmkit.models.terms import MAX_COEFFICIENT, Polynomial
 from pmmkit.ship import Ship
 
@@ -480,11 +480,7 @@ def _batch_forces(P, hull, const):
         N += a
         return F
 
-    def forces(u, v, r, delta, idx=None):
-        F = stacked(u, v, r, delta, idx)
-        return F[0], F[1], F[2]
-    forces.stacked = stacked
-    return forces
+    return forces_of_stacked(stacked)
 
 
 def _plain(v):

@@ -208,6 +208,31 @@ def test_a_refined_trajectory_is_a_finer_integration_and_the_files_follow(tmp_pa
     assert got["overshoot_1_deg"] == pytest.approx(float(ind["overshoot_1_deg"][0]), rel=1e-9)
 
 
+@pytest.mark.parametrize("n", [4, 5, 9, 150])
+def test_the_refinement_kernels_are_scipys_splines(n):
+    """Trajectory.refined's Hermite and not-a-knot slopes (numpy, no scipy.interpolate import)
+    against scipy's CubicHermiteSpline and CubicSpline: equal steps, random steps and a short
+    last step (a run cut at its end event)."""
+    from scipy.interpolate import CubicHermiteSpline, CubicSpline
+
+    from pmmkit.simulation.integration import _hermite, _spline_slopes
+
+    rng = np.random.default_rng(n)
+    k = 4
+    for t in (0.7 * np.arange(n), np.cumsum(rng.uniform(0.5, 1.5, n)),
+              np.r_[np.arange(n - 1.0), n - 2 + 0.05]):
+        y, m = rng.normal(size=(3, n)), rng.normal(size=(3, n))
+        te = np.concatenate([(t[:-1, None] + np.arange(k) / k * np.diff(t)[:, None]).ravel(),
+                             t[-1:]])
+        slopes = _spline_slopes(t, y)
+        np.testing.assert_allclose(slopes, CubicSpline(t, y, axis=1)(t, 1), rtol=0,
+                                   atol=1e-12)
+        np.testing.assert_allclose(_hermite(t, y, slopes, k), CubicSpline(t, y, axis=1)(te),
+                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(_hermite(t, y, m, k),
+                                   CubicHermiteSpline(t, y, m, axis=1)(te), rtol=0, atol=1e-12)
+
+
 def test_a_turn_writes_its_time_history_and_a_monte_carlo_names_its_manoeuvre(tmp_path, cli):
     r = cli(["simulate", "s175", "--rudder", "10", "--out", tmp_path / "t"])
     assert r.status == 0 and (tmp_path / "t" / "turning_history.png").exists()

@@ -242,18 +242,21 @@ class Trajectory:
         stack = np.stack([self.x, self.y, self.psi, self.u, self.v, self.r, self.delta])
         if not np.all(np.isfinite(stack)):
             return self
-        # deferred: scipy.interpolate only for a dense output
-        from scipy.interpolate import CubicHermiteSpline, CubicSpline
         frac = np.arange(k) / k
         h = np.diff(self.t)
         t = np.concatenate([(self.t[:-1, None] + frac[None, :] * h[:, None]).ravel(),
                             self.t[-1:]])
         c, s = np.cos(self.psi), np.sin(self.psi)
         rates = {"x": self.u * c - self.v * s, "y": self.u * s + self.v * c, "psi": self.r}
-        out = {n: CubicHermiteSpline(self.t, getattr(self, n), rates[n], axis=1)(t)
-               for n in ("x", "y", "psi")}
+        out = {n: _hermite(self.t, getattr(self, n), rates[n], k) for n in ("x", "y", "psi")}
         for n in ("u", "v", "r"):
-            out[n] = CubicSpline(self.t, getattr(self, n), axis=1)(t)
+            y = getattr(self, n)
+            slopes = _spline_slopes(self.t, y)
+            if not np.all(np.isfinite(slopes)):  # (an odd step sequence: the library's solve)
+                # deferred: scipy.interpolate only where the elimination cannot serve
+                from scipy.interpolate import CubicSpline
+                slopes = CubicSpline(self.t, y, axis=1)(self.t, 1)
+            out[n] = _hermite(self.t, y, slopes, k)
         out["delta"] = np.stack([np.interp(t, self.t, d) for d in self.delta])
         fin = None if self.finished is None else np.where(self.finished >= 0,
                                                           self.finished * k, self.finished)
@@ -1006,3 +1009,54 @@ def _dop853_message(model, prep, i, t_bad, before, after, solver_message) -> str
         return f"the DOP853 integration failed at t = {t_bad:.4g} s: {solver_message}"
     return _diverged_message(model, i, t_bad, before, after, float(prep.U0[i]),
                              prep.batch_size)
+
+
+def _hermite(t: np.ndarray, y: np.ndarray, dydt: np.ndarray, k: int) -> np.ndarray:
+    """The cubic Hermite of values ``y`` and slopes ``dydt`` (members x samples) at times
+    ``t``, evaluated at ``k`` equal fractions of every interval and at the last sample: shape
+    (members, (n - 1) k + 1). (scipy's CubicHermiteSpline gives the same to rounding; its
+    import alone costs a simulation about 0.2 s.)"""
+    h = np.diff(t)[None, :, None]
+    f = (np.arange(k) / k)[None, None, :]
+    y0, y1 = y[:, :-1, None], y[:, 1:, None]
+    m0, m1 = dydt[:, :-1, None] * h, dydt[:, 1:, None] * h
+    f2 = f * f
+    f3 = f2 * f
+    inner = ((2 * f3 - 3 * f2 + 1) * y0 + (f3 - 2 * f2 + f) * m0 + (3 * f2 - 2 * f3) * y1
+             + (f3 - f2) * m1)
+    return np.concatenate([inner.reshape(y.shape[0], -1), y[:, -1:]], axis=1)
+
+
+def _spline_slopes(t: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Slopes at the samples of the not-a-knot cubic spline through ``y`` (members x samples,
+    at least 4 samples), as scipy's CubicSpline(bc_type="not-a-knot") sets them up: the
+    tridiagonal system of the continuous second derivative with the not-a-knot end rows,
+    solved by elimination along the samples (the matrix depends on t alone, one for every
+    member)."""
+    n = t.size
+    dx = np.diff(t)
+    slope = np.diff(y, axis=1) / dx
+    lower, diag, upper = np.zeros(n), np.zeros(n), np.zeros(n)
+    rhs = np.empty_like(y)
+    lower[1:-1], diag[1:-1], upper[1:-1] = dx[1:], 2.0 * (dx[:-1] + dx[1:]), dx[:-1]
+    rhs[:, 1:-1] = 3.0 * (dx[1:] * slope[:, :-1] + dx[:-1] * slope[:, 1:])
+    d01 = dx[0] + dx[1]
+    diag[0], upper[0] = dx[1], d01
+    rhs[:, 0] = ((dx[0] + 2.0 * d01) * dx[1] * slope[:, 0] + dx[0] ** 2 * slope[:, 1]) / d01
+    d12 = dx[-1] + dx[-2]
+    lower[-1], diag[-1] = d12, dx[-2]
+    rhs[:, -1] = (dx[-1] ** 2 * slope[:, -2]
+                  + (2.0 * d12 + dx[-1]) * dx[-2] * slope[:, -1]) / d12
+    # Thomas elimination without pivoting: the interior rows are diagonally dominant; the
+    # not-a-knot first row is not, and is checked by the caller (non-finite: scipy instead)
+    c = np.empty(n)
+    r = np.empty_like(y)
+    c[0] = upper[0] / diag[0]
+    r[:, 0] = rhs[:, 0] / diag[0]
+    for i in range(1, n):
+        den = diag[i] - lower[i] * c[i - 1]
+        c[i] = upper[i] / den if i < n - 1 else 0.0
+        r[:, i] = (rhs[:, i] - lower[i] * r[:, i - 1]) / den
+    for i in range(n - 2, -1, -1):
+        r[:, i] -= c[i] * r[:, i + 1]
+    return r

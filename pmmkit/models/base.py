@@ -276,15 +276,20 @@ class Prepared:
             return FX * i11, i22 * FY + i23 * FN, i32 * FY + i33 * FN
         return acc_psi
 
-    def accelerations(self, u, v, r, delta, idx=None, psi=None):
-        """(udot, vdot, rdot) in m/s^2, m/s^2, rad/s^2 for the members ``idx``; ``psi`` (rad)
-        is needed when the model has heading-dependent forces (``psi_forces``)."""
+    def _forces(self, u, v, r, delta, idx, psi):
+        """X, Y, N with the heading-dependent forces added (``psi`` required for them)."""
         FX, FY, FN = self.forces(u, v, r, delta, idx)
         if self.psi_forces is not None:
             if psi is None:
                 raise InputError("this model has heading-dependent forces: give psi")
             EX, EY, EN = self.psi_forces(psi, idx, u, v)
             FX, FY, FN = FX + EX, FY + EY, FN + EN
+        return FX, FY, FN
+
+    def accelerations(self, u, v, r, delta, idx=None, psi=None):
+        """(udot, vdot, rdot) in m/s^2, m/s^2, rad/s^2 for the members ``idx``; ``psi`` (rad)
+        is needed when the model has heading-dependent forces (``psi_forces``)."""
+        FX, FY, FN = self._forces(u, v, r, delta, idx, psi)
         t = self._take
         return (FX * t(self.i11, idx),
                 t(self.i22, idx) * FY + t(self.i23, idx) * FN,
@@ -304,12 +309,7 @@ class Prepared:
         if stacked is not None and self.psi_forces is None:
             FX, FY, FN = stacked(u, v, r, delta, idx)
         else:
-            FX, FY, FN = self.forces(u, v, r, delta, idx)
-            if self.psi_forces is not None:
-                if psi is None:
-                    raise InputError("this model has heading-dependent forces: give psi")
-                EX, EY, EN = self.psi_forces(psi, idx, u, v)
-                FX, FY, FN = FX + EX, FY + EY, FN + EN
+            FX, FY, FN = self._forces(u, v, r, delta, idx, psi)
         np.multiply(FX, i11, out=out[0])
         np.multiply(i22, FY, out=out[1])
         out[1] += i23 * FN

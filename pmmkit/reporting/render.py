@@ -300,3 +300,7 @@ def _child(jobs, counter, send, do) -> None:
         send.send(None)
     finally:
         send.close()
+        # out without multiprocessing's flush of stdout and stderr (the child writes neither):
+        # a daemon thread of the parent (a progress bar) may have held a stream's lock when
+        # it forked, and a flush would then wait for ever
+        os._exit(0)

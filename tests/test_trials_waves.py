@@ -205,6 +205,35 @@ def test_the_files_say_the_sea_and_the_loads(in_waves):
 
 
 @pytest.mark.slow
+def test_the_approach_speed_the_models_revolutions_give_in_the_sea_is_said(in_waves,
+                                                                             kvlcc2_model):
+    """At fixed rps the model does not hold the trial's approach speed in the sea: the note
+    gives the steady speed it tends to on the approach heading, checked on simulate's own
+    model in that sea: at U0 it decelerates, at the noted speed its surge acceleration is
+    nil (a free straight run is no check: the mean yaw moment of the waves turns it)."""
+    import re
+
+    (doc, _), (calm, _) = in_waves
+    trial = next(t for t in doc["trials"] if t["label"] == "wavy")
+    note = next(n for n in trial["notes"] if "settles at" in n)
+    U0, Us, pct = (float(x) for x in re.search(
+        r"U0 = ([\d.]+) m/s the model settles at ([\d.]+) m/s \(([-+\d.]+) %\)", note).groups())
+    assert Us < U0 and pct == pytest.approx(100 * (Us / U0 - 1), abs=0.06)
+    p = _in_sea(kvlcc2_model, TURN_SEA)[0].prepare(trial["condition"]["U0_m_s"])
+    zero = np.zeros(1)
+
+    def udot(u):  # m/s^2, straight ahead on the approach heading (psi = 0)
+        return float(p.accelerations(np.array([u]), zero, zero, zero, psi=zero)[0][0])
+
+    scale = abs(udot(U0))  # the deceleration at U0, m/s^2
+    assert udot(U0) < 0 and abs(udot(Us)) < 2e-3 * scale + 1e-12
+    assert udot(Us * 0.99) > 0 > udot(Us * 1.01)  # the noted speed is the balance (4 digits)
+    assert not any("settles at" in n for t in calm["trials"] for n in t["notes"])
+    calm_trial = next(t for t in doc["trials"] if t["label"] == "calm")
+    assert not any("settles at" in n for n in calm_trial["notes"])
+
+
+@pytest.mark.slow
 def test_the_markdown_notes_the_sea(cli, waves_dir, tmp_path):
     """One trial in waves and one calm, through the command: the Markdown says the rule and
     notes the trial's sea; the calm trial says nothing of waves."""

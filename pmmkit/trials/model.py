@@ -65,6 +65,7 @@ from pmmkit.models.base import ManoeuvringModel
 from pmmkit.models.coverage import froude
 from pmmkit.models.wave_loads import SeaLoads, WaveLoadedModel
 from pmmkit.seakeeping.sea import parse_waves
+from pmmkit.simulation.in_waves import steady_speed
 from pmmkit.simulation.indices import (pull_out_indices, spiral_indices, turning_indices,
                                        zigzag_indices)
 from pmmkit.simulation.integration import Trajectory, divergence_message
@@ -536,8 +537,28 @@ def run_on_model(model: ManoeuvringModel, results: list[TrialResult], ship: Tria
                 model, SeaLoads(wave_loads, sea, propulsion))
             for j, mt in zip(js, _run_kind(batch, [prepared[j] for j in js], sc, n_sets,
                                            coefficients, step)):
+                if sea is not None and propulsion == "rps":
+                    mt.notes.append(_approach_in_sea(batch, mt.result.record.U0, sc))
                 out[j] = mt
     return out, sc
+
+
+def _approach_in_sea(batch, U0: float, sc: Scaling) -> str:
+    """What the model's fixed revolutions do on the trial's approach in its sea: the steady
+    straight speed there (:func:`pmmkit.simulation.in_waves.steady_speed`), at the trials'
+    scale. The trial ship held U0 in the sea before its execute, at revolutions the trials
+    file does not give; the model starts at U0 with the calm-water revolutions of U0 and
+    tends to this lower speed, which the deviation of a speed or a time then holds."""
+    try:
+        Us = float(steady_speed(batch, U0 * sc.root)[0]) / sc.root
+    except InputError as exc:
+        return (f"waves: at the calm-water revolutions of U0 = {U0:.4g} m/s the model finds "
+                f"no steady speed on the approach heading in this sea ({exc.reason})")
+    return (f"waves: at the calm-water revolutions of U0 = {U0:.4g} m/s the model settles at "
+            f"{Us:.4g} m/s ({100.0 * (Us / U0 - 1.0):+.1f} %) on the approach heading in this "
+            "sea, where the trial ship held U0 before its execute (its revolutions in the sea "
+            "are not in the trials file): the model's run starts at U0 and tends to the lower "
+            "speed; --propulsion speed holds the speed instead")
 
 
 def _run_kind(model, items, sc: Scaling, n_sets: int, coefficients, dt) -> list[ModelTrial]:

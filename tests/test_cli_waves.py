@@ -131,6 +131,11 @@ def test_speed_loss_against_the_wavelength(tmp_path, cli):
              "--out", tmp_path / "x"])
     assert r.status == 2 and "the periods follow --lambda-over-L" in r.err
     assert not (tmp_path / "x").exists()
+    for prop in ("speed", "approach"):  # the speed held by construction: no loss to show
+        r = cli(["simulate", "kvlcc2", "--maneuver", "speed-loss", "--waves", "H=6,from=0",
+                 "--propulsion", prop, "--out", tmp_path / "y"])
+        assert r.status == 2 and "would read 0 at every wavelength" in r.err
+        assert not (tmp_path / "y").exists()
 
 
 def test_wave_loads_from_tests_command_and_its_table_read_back(tmp_path, cli):

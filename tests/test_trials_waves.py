@@ -433,3 +433,62 @@ def test_an_irregular_sea_with_the_speed_held_reads_back(kvlcc2_model, tmp_path)
     _within_closed_loop({r["index"]: r for r in deviation_rows(held[0])}, "turning")
     off = {r["index"]: r for r in deviation_rows(rps[0])}
     assert abs(off["tactical_diameter_L"]["E_percent"]) > 3
+
+
+def test_the_approach_propulsion_holds_the_approach_speed_in_the_sea(kvlcc2_model):
+    """--propulsion approach: straight ahead at the start the model is in balance at U0 in
+    the sea (steady speed U0; at rps it settles 36 % lower in this steep sea), and a batch
+    member runs as the single-member path does."""
+    from pmmkit.simulation.in_waves import steady_speed
+
+    U0 = kvlcc2_model.operation.U0
+    held = _in_sea_with(kvlcc2_model, TURN_SEA, "approach")
+    assert float(steady_speed(held, U0)[0]) == pytest.approx(U0, rel=1e-8)
+    assert float(steady_speed(_in_sea(kvlcc2_model, TURN_SEA)[0], U0)[0]) < 0.7 * U0
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        _, i1 = turning_circle(held, 35.0, "starboard", psi_end_deg=400.0)
+        Nv = np.full(2, kvlcc2_model.hull.as_dict()["Nv"])
+        _, i2 = turning_circle(held.with_values(Nv=Nv), 35.0, "starboard", psi_end_deg=400.0)
+    assert float(i2["tactical_diameter_L"][1]) == pytest.approx(
+        float(i1["tactical_diameter_L"][0]), rel=1e-10)
+    # the start is a balance: no surge acceleration straight ahead at U0, rudder amidships
+    p, zero = held.prepare(U0), np.zeros(1)
+    udot = float(p.accelerations(np.array([U0]), zero, zero, zero, psi=zero)[0][0])
+    rps = _in_sea(kvlcc2_model, TURN_SEA)[0].prepare(U0)
+    udot_rps = float(rps.accelerations(np.array([U0]), zero, zero, zero, psi=zero)[0][0])
+    assert udot_rps < 0 and abs(udot) < 1e-9 * abs(udot_rps)
+
+
+def _in_sea_with(model, waves, propulsion):
+    return _in_waves(argparse.Namespace(waves=waves, wave_loads="kvlcc2", wave_method="hull",
+                                        propulsion=propulsion), model)[0]
+
+
+@pytest.mark.slow
+def test_a_trial_steady_in_the_sea_reads_back_with_the_approach_propulsion(kvlcc2_model,
+                                                                           tmp_path):
+    """A turn simulated from a steady approach in the sea (--propulsion approach) as a tank
+    record: run with the same propulsion it reads back within the closed loop's tolerances
+    and carries no 'settles at' note; at fixed rps it is clearly off."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        turn, _ = turning_circle(_in_sea_with(kvlcc2_model, TURN_SEA, "approach"), 35.0,
+                                 "starboard", dt=0.05, psi_end_deg=600.0)
+    tank_file(tmp_path / "w.dat", trial_record(turn, dt=0.05, seed=5, heading_deg=TURN_AXES))
+    trials_toml(tmp_path / "T.toml", [tank_entry(
+        "w.dat", label="w", extra=f'waves = "H=0.12,T=2.1,from={30.0 + TURN_AXES:g}"')])
+    tf = load_trials(tmp_path / "T.toml")
+    results = [analyse_trial(s, tf.ship) for s in tf.trials]
+    W = _wave_coefficients(argparse.Namespace(wave_loads="kvlcc2", wave_method="hull"),
+                           kvlcc2_model)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        held, _ = run_on_model(kvlcc2_model, results, tf.ship, wave_loads=W,
+                               propulsion="approach")
+        rps, _ = run_on_model(kvlcc2_model, results, tf.ship, wave_loads=W)
+    _within_closed_loop({r["index"]: r for r in deviation_rows(held[0])}, "turning")
+    assert not any("settles at" in n for n in held[0].notes)
+    assert any("settles at" in n for n in rps[0].notes)
+    off = {r["index"]: r for r in deviation_rows(rps[0])}
+    assert abs(off["tactical_diameter_L"]["E_percent"]) > 3

@@ -143,9 +143,9 @@ def register(subparsers) -> None:
 
 
 def add_wave_load_flags(group, *, default_hull: bool = True) -> None:
-    """``--wave-loads SOURCE``, ``--wave-method NAME``, ``--propulsion rps|speed``: the mean
-    wave loads of a model in a sea state, read by :func:`_wave_coefficients` (the same flags
-    in ``pmmkit simulate`` and ``pmmkit trials``).
+    """``--wave-loads SOURCE``, ``--wave-method NAME``, ``--propulsion rps|speed|approach``:
+    the mean wave loads of a model in a sea state, read by :func:`_wave_coefficients` (the
+    same flags in ``pmmkit simulate`` and ``pmmkit trials``).
 
     ``default_hull``: without --wave-loads the bundled hull of the model's name is taken
     (simulate); False: --wave-loads is what asks for the waves, and --wave-method and
@@ -162,11 +162,13 @@ def add_wave_load_flags(group, *, default_hull: bool = True) -> None:
                        metavar="NAME",
                        help="the method for a hull source: hull (default), liu-papanikolaou, "
                             "faltinsen")
-    group.add_argument("--propulsion", choices=("rps", "speed"),
+    group.add_argument("--propulsion", choices=("rps", "speed", "approach"),
                        default="rps" if default_hull else None,
                        help="rps: the calm-water propulsion at fixed revolutions, the ship "
                             "slows (default); speed: the speed held, the added resistance met "
-                            "by thrust")
+                            "by thrust; approach: steady at the approach speed in the waves "
+                            "(the added resistance there met by an extra thrust, held), as a "
+                            "free-running trial in waves before its execute")
 
 
 def _is_table(spec) -> bool:
@@ -455,6 +457,11 @@ def _speed_loss(args, model) -> int:
     if args.waves is None:
         raise InputError("--maneuver speed-loss needs --waves H=...,from=... (the height and "
                          "direction; the wavelengths come from --lambda-over-L)")
+    if args.propulsion != "rps":
+        raise InputError(f"--maneuver speed-loss with --propulsion {args.propulsion}: the "
+                         "speed is held at the approach by construction, so the loss would "
+                         "read 0 at every wavelength; the speed loss is that of fixed "
+                         "revolutions (--propulsion rps)", key="--propulsion")
     table = wave_table(args.waves, key="--waves")
     bad = [k for k in table if k not in ("H", "heading", "from", "depth")]
     if bad or "H" not in table:

@@ -32,7 +32,11 @@ in calm water, i.e. the propeller at fixed revolutions for an MMG model (its sel
 point at the approach speed, or ``operation.propeller_rps``) and the whole-ship surge
 derivatives of an Abkowitz or linear model as measured, so the ship slows in head waves;
 ``"speed"`` holds the speed: the mean added resistance is taken to be met by extra thrust (the
-surge component of the wave loads is left out; the sway force and yaw moment stay).
+surge component of the wave loads is left out; the sway force and yaw moment stay);
+``"approach"`` is a ship steady at its approach speed in the sea, as a free-running trial in
+waves is before its execute: the mean surge load at the approach (straight ahead at U0, the
+encounter angle of the start) is met by an extra thrust held through the manoeuvre, so the
+model starts in balance at U0 and slows as the encounter angle and speed change the load.
 
 What direct superposition leaves out: the first-order wave motions and their effect on the
 manoeuvring derivatives.
@@ -55,7 +59,7 @@ __all__ = ["MeanWaveLoads", "SeaLoads", "WaveLoadedModel", "with_mean_wave_loads
            "with_wave_loads", "PROPULSION"]
 
 #: How the ship is propelled in waves (module docstring).
-PROPULSION = ("rps", "speed")
+PROPULSION = ("rps", "speed", "approach")
 
 
 @dataclasses.dataclass(frozen=True)
@@ -151,7 +155,7 @@ class SeaLoads:
         C_XW, C_YW, C_NW over heading, lambda/L and Fn (:mod:`pmmkit.seakeeping`).
     sea : RegularSea or IrregularSea
         The waves (height or Hs, period or Tp, direction).
-    propulsion : {"rps", "speed"}
+    propulsion : {"rps", "speed", "approach"}
         How the ship meets the added resistance (module docstring).
     """
 
@@ -176,7 +180,9 @@ class SeaLoads:
     def describe(self, L: float | None = None) -> str:
         """The sea, the coefficients' source and the propulsion, in words."""
         prop = {"rps": "propulsion as in calm water (fixed rps): the ship slows in waves",
-                "speed": "speed held (the added resistance met by extra thrust)"}
+                "speed": "speed held (the added resistance met by extra thrust)",
+                "approach": "steady at the approach speed in the waves (the added resistance "
+                            "there met by an extra thrust, held)"}
         return (f"{self.sea.describe(L)}; wave loads: {self.coefficients.source}; "
                 f"{prop[self.propulsion]}")
 
@@ -261,6 +267,9 @@ class WaveLoadedModel(ManoeuvringModel):
         surge = loads.propulsion != "speed"
         met = {"lo": math.inf, "hi": 0.0}
         U0 = p.U0
+        # "approach": the extra thrust that holds U0 straight ahead at the start (psi = 0)
+        X0 = (np.asarray(table.at(np.zeros(np.shape(U0)) - mu, U0, ship.g)[0], dtype=float)
+              if loads.propulsion == "approach" else None)
 
         def psi_forces(psi, idx=None, u=None, v=None):
             U = (U0 if idx is None else U0[idx]) if u is None else np.hypot(u, v)
@@ -270,6 +279,8 @@ class WaveLoadedModel(ManoeuvringModel):
             if hi > met["hi"]:
                 met["hi"] = hi
             X, Y, N = table.at(psi - mu, U, ship.g)
+            if X0 is not None:
+                X = X - (X0 if idx is None or X0.ndim == 0 else X0[idx])
             return (X if surge else 0.0 * X), Y, N
 
         def after_run():
@@ -280,6 +291,7 @@ class WaveLoadedModel(ManoeuvringModel):
 
         def scalar_psi_forces(i):
             f = table.scalar(ship.g)
+            x0 = 0.0 if X0 is None else float(X0 if X0.ndim == 0 else X0[i])
 
             def g(psi, u, v):
                 U = math.hypot(u, v)
@@ -288,7 +300,7 @@ class WaveLoadedModel(ManoeuvringModel):
                 if U > met["hi"]:
                     met["hi"] = U
                 X, Y, N = f(psi - mu, U)
-                return (X if surge else 0.0), Y, N
+                return (X - x0 if surge else 0.0), Y, N
             return g
 
         info = dict(p.info, waves=loads.describe(ship.L))
@@ -310,7 +322,7 @@ def with_wave_loads(model: ManoeuvringModel, coefficients: WaveLoadCoefficients,
         C_XW, C_YW, C_NW of the ship (or a geometrically similar one).
     sea : RegularSea or IrregularSea
         The waves.
-    propulsion : {"rps", "speed"}
+    propulsion : {"rps", "speed", "approach"}
         Fixed revolutions (the ship slows) or speed held (module docstring).
     """
     return WaveLoadedModel(model, SeaLoads(coefficients, sea, propulsion))

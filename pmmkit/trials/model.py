@@ -304,7 +304,7 @@ def conditions(results: list[TrialResult], model: ManoeuvringModel, sc: Scaling,
     wave_source : str, optional
         The mean wave loads a trial in waves is run with (:func:`run_on_model`), in words
         (e.g. ``pmmkit simulate --wave-loads``'s SOURCE); None: calm-water runs.
-    propulsion : {"rps", "speed"}
+    propulsion : {"rps", "speed", "approach"}
         How the model meets the added resistance (:mod:`pmmkit.models.wave_loads`), said.
     file : path, optional
         The trials file, named by an error of :func:`model_sea`.
@@ -366,7 +366,10 @@ def conditions(results: list[TrialResult], model: ManoeuvringModel, sc: Scaling,
 PROPULSION_WORDS = {"rps": "propulsion rps: the calm-water propulsion of the approach speed at "
                             "fixed revolutions, so the model slows in the waves",
                     "speed": "propulsion speed: the speed held, the added resistance met by "
-                             "thrust"}
+                             "thrust",
+                    "approach": "propulsion approach: steady at the trial's approach speed in "
+                                "its sea (the added resistance there met by an extra thrust, "
+                                "held), as the trial ship was before its execute"}
 
 
 @dataclass
@@ -483,7 +486,7 @@ def run_on_model(model: ManoeuvringModel, results: list[TrialResult], ship: Tria
         own sea (:func:`model_sea`) on
         :class:`pmmkit.models.wave_loads.WaveLoadedModel`, the trials of one kind in one sea
         one batch. None: every trial in calm water.
-    propulsion : {"rps", "speed"}
+    propulsion : {"rps", "speed", "approach"}
         How the model meets the added resistance in waves (:mod:`pmmkit.models.wave_loads`).
     file : path, optional
         The trials file, named by an error of the sea.

@@ -36,7 +36,7 @@ from pathlib import Path
 from pmmkit.errors import InputError, PmmkitWarning
 
 __all__ = ["atomic_directory", "write_text_atomic", "register_written", "safe_filename",
-           "output_path", "MARKER"]
+           "output_path", "check_replaceable", "MARKER"]
 
 MARKER = ".pmmkit-output"
 _MARKER_HEAD = "written by pmmkit; this directory is replaced on the next run"
@@ -334,6 +334,49 @@ def register_written(path: str | Path) -> None:
                     with open(d / MARKER, "a", encoding="utf-8") as fh:
                         fh.write(rel + "\n")
             return
+
+
+def check_replaceable(path: str | Path, suffixes: tuple[str, ...], what: str, ours,
+                      head_bytes: int, refusal: str) -> None:
+    """Refuse to write a file over anything pmmkit did not write before.
+
+    Parameters
+    ----------
+    path : str or Path
+        The file to be written.
+    suffixes : tuple of str
+        Accepted suffixes, lower case with the dot; the first is named in the message.
+    what : str
+        The file in words (``"the report file"``).
+    ours : callable
+        ``ours(head) -> bool``: whether the first ``head_bytes`` bytes of an existing file are
+        pmmkit's own earlier output (only that is replaced).
+    head_bytes : int
+        Bytes read of an existing regular file (a pipe or a device is never opened: it could
+        block; it counts as not ours).
+    refusal : str
+        The message for an existing file that is not ours.
+
+    Raises
+    ------
+    InputError
+        Another suffix, a directory, or an existing file that is not ours.
+    """
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        raise InputError(f"{what} must end in {suffixes[0]}", file=path)
+    if path.is_dir():
+        raise InputError(f"is a directory; give a file name ending in {suffixes[0]}", file=path)
+    if path.exists() or path.is_symlink():
+        head = b""
+        if path.is_file():
+            try:
+                with open(path, "rb") as fh:
+                    head = fh.read(head_bytes)
+            except OSError:
+                pass
+        if not ours(head):
+            raise InputError(refusal, file=path)
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:

@@ -336,7 +336,7 @@ class TextTable:
             names_raw = [c or f"(column {i + 1})" for i, c in enumerate(names_raw)]
             notes.append(f"header column(s) {', '.join(str(i + 1) for i in empty)} have no "
                          "name; called '(column N)'")
-        names = _unique(names_raw)
+        names = unique_names(names_raw)
 
         # Optional unit row: the next meaningful line, if none of its cells is a number.
         units = None
@@ -728,7 +728,8 @@ def _attach_units(names: list[str], rest: list[tuple[int, int, str]], delim) -> 
     return glued if len(glued) == data_w else names
 
 
-def _unique(names: list[str]) -> list[str]:
+def unique_names(names: list[str]) -> list[str]:
+    """Column names made unique as pandas makes them: a repeated name gets ``.1``, ``.2`` ..."""
     seen: dict[str, int] = {}
     out = []
     for n in names:

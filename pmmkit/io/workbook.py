@@ -51,6 +51,7 @@ from pathlib import Path
 import numpy as np
 
 from pmmkit.errors import InputError
+from pmmkit.io.text import unique_names
 from pmmkit.limits import read_input_bytes
 
 __all__ = ["WORKBOOK_SUFFIXES", "is_workbook", "sheet_names", "SheetTable", "sheet_meta",
@@ -361,7 +362,7 @@ class SheetTable:
             at = ", ".join(f"{column_letter(first + i)}{hline}" for i in empty)
             notes.append(f"header cell(s) {at} are empty; their columns are called "
                          "'(column X)'")
-        names = _unique(names_raw)
+        names = unique_names(names_raw)
         dup = {n: [first + i for i, m in enumerate(names_raw) if m == n] for n in names_raw}
         duplicates = {n: [c + 1 for c in cols] for n, cols in dup.items() if len(cols) > 1}
         if duplicates:
@@ -552,19 +553,6 @@ def sheet_meta(table: SheetTable, keys: Sequence[str]) -> dict[str, tuple[str, i
             raise InputError(f"{key} is stated twice (rows {out[key][1]} and {row})",
                              file=table.file, sheet=table.sheet, line=row)
         out[key] = (val, row)
-    return out
-
-
-def _unique(names: list[str]) -> list[str]:
-    seen: dict[str, int] = {}
-    out = []
-    for n in names:
-        if n in seen:
-            seen[n] += 1
-            out.append(f"{n}.{seen[n]}")
-        else:
-            seen[n] = 0
-            out.append(n)
     return out
 
 

@@ -23,6 +23,7 @@ import tempfile
 from pathlib import Path
 
 from pmmkit.errors import InputError
+from pmmkit.outputs import check_replaceable
 
 __all__ = ["BROWSERS", "find_browser", "print_pdf", "check_pdf_path", "PRINT_TIMEOUT"]
 
@@ -137,19 +138,7 @@ def check_pdf_path(path: str | Path) -> None:
     InputError
         Not ending in .pdf, a directory, or a file that is not such a PDF.
     """
-    path = Path(path)
-    if path.suffix.lower() != ".pdf":
-        raise InputError("the PDF file must end in .pdf", file=path)
-    if path.is_dir():
-        raise InputError("is a directory; give a file name ending in .pdf", file=path)
-    if path.exists() or path.is_symlink():
-        data = b""
-        if path.is_file():  # (never open a pipe or device: it could block)
-            try:
-                with open(path, "rb") as fh:
-                    data = fh.read(1 << 20)
-            except OSError:
-                pass
-        if not (data.startswith(b"%PDF-") and b"Skia/PDF" in data):
-            raise InputError("exists and is not a report printed by pmmkit; choose another PDF "
-                             "name (nothing was written)", file=path)
+    check_replaceable(path, (".pdf",), "the PDF file",
+                      lambda head: head.startswith(b"%PDF-") and b"Skia/PDF" in head,
+                      1 << 20, "exists and is not a report printed by pmmkit; choose another "
+                      "PDF name (nothing was written)")

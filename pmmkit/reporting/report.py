@@ -41,7 +41,7 @@ from pmmkit.kinds import PERIODIC_KINDS
 from pmmkit.limits import read_input_text
 from pmmkit.models.coverage import Coverage
 from pmmkit.reporting import facts
-from pmmkit.outputs import register_written, write_text_atomic
+from pmmkit.outputs import check_replaceable, register_written, write_text_atomic
 
 __all__ = ["build_report", "write_report", "SECTIONS"]
 
@@ -1830,20 +1830,9 @@ def write_report(results_dir: str | Path, out: str | Path | None = None,
 def check_report_path(path: Path) -> None:
     """Refuse to write a report over anything but an earlier pmmkit report (the policy of
     ``pmmkit model --out``)."""
-    if path.suffix.lower() not in (".html", ".htm"):
-        raise InputError("the report file must end in .html", file=path)
-    if path.is_dir():
-        raise InputError("is a directory; give a file name ending in .html", file=path)
-    if path.exists() or path.is_symlink():
-        head = b""
-        if path.is_file():  # (never open a pipe or device: it could block)
-            try:
-                with open(path, "rb") as fh:
-                    head = fh.read(4096)
-            except OSError:
-                pass
-        ours = (b"<meta name='generator' content='pmmkit" in head
-                or (head.startswith(b"<!DOCTYPE html>") and b"<p class='note'>pmmkit " in head))
-        if not ours:
-            raise InputError("exists and is not a pmmkit report; choose another --out "
-                             "(nothing was written)", file=path)
+    check_replaceable(path, (".html", ".htm"), "the report file",
+                      lambda head: (b"<meta name='generator' content='pmmkit" in head
+                                    or (head.startswith(b"<!DOCTYPE html>")
+                                        and b"<p class='note'>pmmkit " in head)),
+                      4096, "exists and is not a pmmkit report; choose another --out "
+                      "(nothing was written)")

@@ -322,6 +322,11 @@ class AbkowitzModel(ManoeuvringModel):
                 N += a
             return F
 
+        # what the compiled path of pmmkit.simulation reads (its forces, the same numbers)
+        stacked.kernel = ("abkowitz", {
+            "U0": U0, "thrust": thrust, "Uc": Uc if carriage else U0, "qX": qX, "qXL": qXL,
+            "L": L0, "xG": xG0, "m": m0, "m_neg": m_neg, "mxG_neg": mxG_neg,
+            "carriage": carriage, "rigid": rigid}, poly)
         forces = forces_of_stacked(stacked)
 
         def scalar_forces(i):

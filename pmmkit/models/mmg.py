@@ -480,6 +480,8 @@ def _batch_forces(P, hull, const):
         N += a
         return F
 
+    # what the compiled path of pmmkit.simulation reads: these products, not a copy of them
+    stacked.kernel = ("mmg", K, hull)
     return forces_of_stacked(stacked)
 
 

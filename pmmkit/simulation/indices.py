@@ -582,6 +582,10 @@ class TurningRecorder:
         See :func:`turning_indices`.
     """
 
+    #: It reads nothing but the samples it is told: the compiled kernel may tell it a block
+    #: of them after running it (:func:`pmmkit.simulation.integration.compiled_path`).
+    replayable = True
+
     def __init__(self, side, psi_end_deg, U0, L, steady_tol: float = 0.01):
         self.side = np.asarray(side, dtype=float)
         n_members = self.side.size
@@ -687,6 +691,10 @@ class ZigZagRecorder:
     largest sample so far and its neighbours (heading, yaw rate, time), and whether each
     neighbouring interval lies in that window.
     """
+
+    #: It reads the controller's records as they fill: the compiled kernel, telling it a
+    #: block of samples after running it, fills them sample by sample as it tells them.
+    replayable = True
 
     def __init__(self, side, heading_deg, L, records, U0=None):
         self.side = np.asarray(side, dtype=float)

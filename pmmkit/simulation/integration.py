@@ -28,7 +28,9 @@ there) and at sample instants (autopilot).
 
 from __future__ import annotations
 
+import importlib.util
 import math
+import os
 import warnings
 from dataclasses import dataclass, field
 
@@ -41,7 +43,8 @@ from pmmkit.models.checks import explain_divergence
 from pmmkit.simulation._renamed import renamed_attribute, renamed_keyword
 
 __all__ = ["Rudder", "Controller", "Trajectory", "integrate", "DEFAULT_STEP_PRIME",
-           "SimulationDiverged", "divergence_message"]
+           "SimulationDiverged", "divergence_message", "KERNELS", "kernel_choice",
+           "compiled_path"]
 
 #: Default RK4 step in units of L/U0: halving it changes turning indices by < 1e-5 and zig-zag
 #: overshoots by < 0.05 % (tests/test_simulation.py).
@@ -130,6 +133,10 @@ class Controller:
     has_events = False
     #: True when the run simply lasts t_max (autopilot, schedule) instead of ending itself.
     open_ended = False
+    #: The law the compiled kernel runs for this class ("turning", "zigzag", "pull-out";
+    #: :mod:`pmmkit.simulation._compiled`), read only where the class itself sets it: a
+    #: subclass that changes a hook runs on numpy.
+    kernel_law: str | None = None
 
     def initial(self, rudder: Rudder, y0: np.ndarray) -> None:
         """Orders at t = 0; ``y0`` is the state (6, n_members)."""
@@ -510,10 +517,98 @@ def _step(engine: _Engine, ctrl: Controller, y0, t0: float, t1: float):
     return yout
 
 
+#: Where an RK4 batch runs (the ``kernel`` keyword, or the environment's ``PMMKIT_KERNEL``):
+#: ``auto`` the compiled kernel where it applies and numba is installed, else numpy;
+#: ``numpy`` always numpy; ``numba`` the compiled kernel or an error saying why not.
+KERNELS = ("auto", "numpy", "numba")
+
+
+def kernel_choice(kernel: str | None = None) -> str:
+    """The kernel setting: ``kernel``, else the environment's ``PMMKIT_KERNEL``, else "auto".
+
+    Raises
+    ------
+    InputError
+        A value not in :data:`KERNELS`.
+    """
+    text = os.environ.get("PMMKIT_KERNEL", "") if kernel is None else kernel
+    k = str(text).strip().lower() or "auto"
+    if k not in KERNELS:
+        where = "PMMKIT_KERNEL" if kernel is None else "kernel"
+        raise InputError(f"{where} must be one of {', '.join(KERNELS)}, got {text!r}")
+    return k
+
+
+_NUMBA: list[bool] = []  # whether numba is installed, found once (without importing it)
+
+
+def _why_not_compiled(prep: Prepared, controller: Controller, method: str,
+                      recorder) -> str | None:
+    """Why the compiled kernel cannot run this batch (None: it can)."""
+    if method != "rk4":
+        return f"it integrates with RK4 only (method={method!r})"
+    if not _NUMBA:
+        _NUMBA.append(importlib.util.find_spec("numba") is not None)
+    if not _NUMBA[0]:
+        return "numba is not installed (pip install \"pmmkit[fast]\")"
+    stacked = getattr(prep.forces, "stacked", None)
+    if getattr(stacked, "kernel", None) is None:
+        return "it covers MMG and Abkowitz models only"
+    if prep.psi_forces is not None:
+        return "it covers no heading-dependent forces (wave loads)"
+    if type(controller).__dict__.get("kernel_law") is None:
+        return (f"it covers turning circles, zig-zags and pull-outs only, not a "
+                f"{type(controller).__name__}")
+    if recorder is not None and not getattr(recorder, "replayable", False):
+        return f"its samples cannot be told to a {type(recorder).__name__}"
+    return None
+
+
+def compiled_path(kernel: str | None, prep: Prepared, controller: Controller,
+                  method: str = "rk4", recorder=None) -> bool:
+    """Whether :func:`integrate` runs the batch on the compiled kernel.
+
+    Parameters
+    ----------
+    kernel : {"auto", "numpy", "numba"} or None
+        The setting (None: ``PMMKIT_KERNEL``, default "auto"; :func:`kernel_choice`).
+    prep : Prepared
+        The prepared model.
+    controller : Controller
+    method : str
+        The integrator.
+    recorder : object, optional
+        The batch's recorder (it must declare ``replayable``: told the samples of a block
+        of steps after the kernel has run them).
+
+    Returns
+    -------
+    bool
+        "auto": True for a batch of two or more that the kernel covers with numba
+        installed; "numpy": False; "numba": True.
+
+    Raises
+    ------
+    InputError
+        "numba" asked for where the kernel cannot run (numba absent, a model or controller
+        it does not cover), saying why.
+    """
+    k = kernel_choice(kernel)
+    if k == "numpy":
+        return False
+    why = _why_not_compiled(prep, controller, method, recorder)
+    if k == "auto":
+        return why is None and prep.batch_size >= 2
+    if why is not None:
+        raise InputError(f"kernel 'numba' cannot run this simulation: {why}; use "
+                         "kernel='numpy' (or PMMKIT_KERNEL=numpy)")
+    return True
+
+
 def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: float = None,
               dt: float | None = None, method: str = "rk4", rudder_rate=None,
               on_divergence: str = "raise", initial=None, recorder=None,
-              keep: bool = True) -> Trajectory:
+              keep: bool = True, kernel: str | None = None) -> Trajectory:
     """Simulate a batch of ships under a controller from a steady straight approach.
 
     Parameters
@@ -545,6 +640,11 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
     keep : bool
         Keep every sample (default). False keeps the last sample only (``Trajectory.t`` of
         length 1), for batches whose indices a ``recorder`` takes.
+    kernel : {"auto", "numpy", "numba"}, optional
+        Where an RK4 batch runs (default ``PMMKIT_KERNEL``, else "auto"):
+        :func:`compiled_path`. The compiled kernel (``pip install "pmmkit[fast]"``) gives
+        the numpy path's numbers to rounding (1e-12); it tells a ``recorder`` the samples
+        once per block of steps.
 
     Returns
     -------
@@ -590,6 +690,9 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
             warnings.warn(f"1 of 1 runs did not complete the manoeuvre within t_max = "
                           f"{t_max:g} s", stacklevel=2)
         return _after(prep, traj if keep else _last_sample(traj))
+    if compiled_path(kernel, prep, controller, method, recorder):
+        return _after(prep, _compiled_loop(model, prep, controller, rudder, y, dt, n_steps,
+                                           t_max, on_divergence, recorder, keep))
     engine = _Engine(prep, rudder)
     # one floating-point state for the whole loop (entering one costs a small batch's step
     # a few per cent): a member that blows up is flagged below, not warned about
@@ -658,6 +761,30 @@ def _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max, on
                       f"within t_max = {t_max:g} s", stacklevel=3)  # integrate's caller
     times = np.arange(len(store)) * dt if keep else np.array([t])
     traj = _trajectory(np.stack(store), times, L, prep, controller, diverged, t_div, before,
+                       after)
+    traj.finished = finished if keep else np.where(finished >= 0, 0, -1)
+    return traj
+
+
+def _compiled_loop(model, prep, controller, rudder, y, dt, n_steps, t_max, on_divergence,
+                   recorder, keep):
+    """:func:`_rk4_loop` on the compiled kernel (:mod:`pmmkit.simulation._compiled`): the same
+    samples, divergence records, message and warning."""
+    from pmmkit.simulation import _compiled  # deferred: numba only where the kernel runs
+
+    (samples, diverged, t_div, before, after, finished, done, raised,
+     n_run) = _compiled.integrate_rk4(prep, controller, rudder, y, dt, n_steps, on_divergence,
+                                      recorder, keep)
+    n_members = prep.batch_size
+    if raised is not None:
+        i = raised
+        raise SimulationDiverged(_diverged_message(model, i, float(t_div[i]), before[i],
+                                                   after[i], prep.U0[i], n_members))
+    if not done.all() and not controller.open_ended:
+        warnings.warn(f"{int((~done).sum())} of {n_members} runs did not complete the manoeuvre "
+                      f"within t_max = {t_max:g} s", stacklevel=3)  # integrate's caller
+    times = np.arange(samples.shape[0]) * dt if keep else np.array([n_run * dt])
+    traj = _trajectory(samples, times, prep.L, prep, controller, diverged, t_div, before,
                        after)
     traj.finished = finished if keep else np.where(finished >= 0, 0, -1)
     return traj

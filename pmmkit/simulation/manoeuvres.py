@@ -22,7 +22,7 @@ from pmmkit.simulation._renamed import renamed_keyword
 from pmmkit.simulation.indices import (TurningRecorder, ZigZagRecorder, course_keeping_indices,
                                        pull_out_indices, turning_indices, zigzag_indices)
 from pmmkit.simulation.integration import (DEFAULT_STEP_PRIME, Controller, Rudder, Trajectory,
-                                           integrate)
+                                           integrate, kernel_choice)
 
 __all__ = ["TurningController", "ZigZagController", "AutopilotController", "ScheduleController",
            "PullOutController", "MovesController", "turning_circle", "zigzag", "course_keeping",
@@ -64,6 +64,8 @@ def _per_member(value, n_members: int, what: str) -> np.ndarray:
 class TurningController(Controller):
     """Rudder to ``side * delta`` at t = 0 and held; finished at a heading change ``psi_end``."""
 
+    kernel_law = "turning"
+
     def __init__(self, delta, side, psi_end):
         self.delta = delta
         self.side = side
@@ -87,6 +89,7 @@ class ZigZagController(Controller):
     direction of the current order (``docs/conventions.md``). Records the execute times."""
 
     has_events = True
+    kernel_law = "zigzag"
 
     def __init__(self, delta, psi_switch, side, n_execute=5, psi_end=None):
         self.delta = delta
@@ -152,6 +155,7 @@ class PullOutController(Controller):
     ordered back to zero; the run lasts ``t_after`` s more. Records the release time."""
 
     has_events = True
+    kernel_law = "pull-out"
 
     def __init__(self, delta, side, psi_release, t_after):
         self.delta, self.side = delta, side
@@ -344,7 +348,7 @@ def _finish(traj: Trajectory, ind: dict) -> dict:
 def turning_circle(model: ManoeuvringModel, rudder_deg=35.0, side="starboard", U0=None,
                    rudder_rate_deg_s=None, psi_end_deg=540.0, dt=None,
                    method: str = "rk4", t_max=None, on_divergence: str = "raise",
-                   trajectory: bool = True):
+                   trajectory: bool = True, kernel: str | None = None):
     """Turning-circle manoeuvre for a batch.
 
     Parameters
@@ -370,6 +374,8 @@ def turning_circle(model: ManoeuvringModel, rudder_deg=35.0, side="starboard", U
         Keep the trajectory (default). False records the indices while the batch is
         integrated (:class:`pmmkit.simulation.indices.TurningRecorder`, the same numbers) and
         returns the last sample only: a few hundred bytes per run instead of ~9 kB.
+    kernel : {"auto", "numpy", "numba"}, optional
+        Where the batch is integrated (see :func:`pmmkit.simulation.integrate`).
 
     Returns
     -------
@@ -396,7 +402,7 @@ def turning_circle(model: ManoeuvringModel, rudder_deg=35.0, side="starboard", U
     rate = None if rudder_rate_deg_s is None else np.radians(rudder_rate_deg_s)
     rec = None if trajectory else TurningRecorder(sgn, psi_end_deg, U0, model.ship.L)
     traj = integrate(model, ctrl, U0=U0, t_max=t_max, dt=dt, method=method, rudder_rate=rate,
-                     on_divergence=on_divergence, recorder=rec, keep=trajectory)
+                     on_divergence=on_divergence, recorder=rec, keep=trajectory, kernel=kernel)
     traj.events["side"] = sgn
     traj.events["rudder"] = delta
     ind = (turning_indices(traj, psi_end_deg=psi_end_deg, side=sgn) if rec is None
@@ -406,14 +412,14 @@ def turning_circle(model: ManoeuvringModel, rudder_deg=35.0, side="starboard", U
 
 def zigzag(model: ManoeuvringModel, rudder_deg=10.0, heading_deg=None, side="starboard",
            U0=None, rudder_rate_deg_s=None, dt=None, method: str = "rk4", t_max=None,
-           on_divergence: str = "raise", trajectory: bool = True):
+           on_divergence: str = "raise", trajectory: bool = True, kernel: str | None = None):
     """Zig-zag d/p manoeuvre (``rudder_deg`` / ``heading_deg``, first execute to ``side``).
 
     Runs to the fifth execute so that three overshoots are measured. Returns
     ``(Trajectory, dict)`` with the zig-zag indices
     (:func:`pmmkit.simulation.indices.zigzag_indices`). ``trajectory=False`` records them while
     integrating and keeps the last sample only (:class:`pmmkit.simulation.indices.ZigZagRecorder`,
-    see :func:`turning_circle`).
+    see :func:`turning_circle`); ``kernel``: see :func:`pmmkit.simulation.integrate`.
     """
     _check_terms(model, "zig-zag")
     model.check_rudder(rudder_deg)
@@ -432,7 +438,7 @@ def zigzag(model: ManoeuvringModel, rudder_deg=10.0, heading_deg=None, side="sta
     rec = None if trajectory else ZigZagRecorder(sgn, np.degrees(p), model.ship.L, ctrl.records,
                                                  U0=U0)
     traj = integrate(model, ctrl, U0=U0, t_max=t_max, dt=dt, method=method, rudder_rate=rate,
-                     on_divergence=on_divergence, recorder=rec, keep=trajectory)
+                     on_divergence=on_divergence, recorder=rec, keep=trajectory, kernel=kernel)
     traj.events["side"] = sgn
     ind = (zigzag_indices(traj, heading_deg=np.degrees(p), side=sgn) if rec is None
            else rec.result())
@@ -551,13 +557,15 @@ def rudder_moves_run(model: ManoeuvringModel, times, orders_deg, rates_deg_s, st
 
 
 def pull_out(model: ManoeuvringModel, rudder_deg=20.0, side="starboard", release_deg=360.0,
-             after_L=60.0, U0=None, dt=None, method: str = "rk4", on_divergence: str = "raise"):
+             after_L=60.0, U0=None, dt=None, method: str = "rk4", on_divergence: str = "raise",
+             kernel: str | None = None):
     """Pull-out manoeuvre: a turn with ``rudder_deg`` until the heading has changed by
     ``release_deg``, then rudder to zero for ``after_L`` ship lengths' time (L/U0 units).
 
     Returns ``(Trajectory, dict)`` with ``r_prime_release`` and ``residual_r_prime`` (|r| L/U
     at the release and at the end: a directionally stable ship returns to zero, an unstable one
-    keeps a residual turn) and ``release_t_s``.
+    keeps a residual turn) and ``release_t_s``; ``kernel``: see
+    :func:`pmmkit.simulation.integrate`.
     """
     _check_terms(model, "pull-out")
     model.check_rudder(rudder_deg)
@@ -568,13 +576,13 @@ def pull_out(model: ManoeuvringModel, rudder_deg=20.0, side="starboard", release
     t_after = after_L * L / float(np.min(U0))
     ctrl = PullOutController(delta, sgn, math.radians(release_deg), t_after)
     traj = integrate(model, ctrl, U0=U0, t_max=400 * L / float(np.min(U0)) + t_after, dt=dt,
-                     method=method, on_divergence=on_divergence)
+                     method=method, on_divergence=on_divergence, kernel=kernel)
     traj.events["side"] = sgn
     return traj, _finish(traj, pull_out_indices(traj))
 
 
 def standard_batch(model: ManoeuvringModel, runs, U0=None, dt=None,
-                   on_divergence: str = "flag"):
+                   on_divergence: str = "flag", kernel: str | None = None):
     """Turning circles and zig-zags of a batch, all integrated together.
 
     Parameters
@@ -590,6 +598,8 @@ def standard_batch(model: ManoeuvringModel, runs, U0=None, dt=None,
     dt : float, optional
         RK4 step, s (default ``DEFAULT_STEP_PRIME`` L / smallest U0).
     on_divergence : {"flag", "raise"}
+    kernel : {"auto", "numpy", "numba"}, optional
+        Where the batch is integrated (see :func:`pmmkit.simulation.integrate`).
 
     Returns
     -------
@@ -624,7 +634,8 @@ def standard_batch(model: ManoeuvringModel, runs, U0=None, dt=None,
                             n_execute=np.where(turn, 1, 5),
                             psi_end=np.where(turn, np.radians(psi_end), -np.inf))
     t_max = 400 * model.ship.L / float(np.min(U0))
-    traj = integrate(model, ctrl, U0=U0, t_max=t_max, dt=dt, on_divergence=on_divergence)
+    traj = integrate(model, ctrl, U0=U0, t_max=t_max, dt=dt, on_divergence=on_divergence,
+                     kernel=kernel)
     traj.events["side"] = sgn
     out = [None] * n_members
     for is_turn in (True, False):
@@ -649,7 +660,8 @@ _RUNNERS = {"turning": turning_circle, "zigzag": zigzag, "course-keeping": cours
 
 
 def simulate_batch(model: ManoeuvringModel, maneuver: str = "turning", workers: int = 1, *,
-                   executor=None, chunk_size: int | None = None, **kwargs):
+                   executor=None, chunk_size: int | None = None, kernel: str | None = None,
+                   **kwargs):
     """Run one manoeuvre for many parameter sets at once and return the indices.
 
     The trajectories are not kept: turning circles and zig-zags record their indices while
@@ -672,6 +684,12 @@ def simulate_batch(model: ManoeuvringModel, maneuver: str = "turning", workers: 
     chunk_size : int, optional
         Runs per chunk (default :data:`pmmkit.simulation.chunks.DEFAULT_CHUNK`, 8192: the fastest on
         one core; give n_members / n_workers or less to spread a batch over n workers).
+    kernel : {"auto", "numpy", "numba"}, optional
+        Where the chunks are integrated (default ``PMMKIT_KERNEL`` of this process, else
+        "auto"; :func:`pmmkit.simulation.integration.compiled_path`): "auto" runs turning
+        circles and zig-zags of MMG and Abkowitz models on the compiled kernel when numba is
+        installed (``pip install "pmmkit[fast]"``), the same numbers to rounding; course
+        keeping runs on numpy.
     **kwargs
         Passed to the manoeuvre function (``rudder_deg``, ``side``, ``U0`` may be arrays).
         The time step and the run length are those of the whole batch (from its smallest
@@ -692,8 +710,14 @@ def simulate_batch(model: ManoeuvringModel, maneuver: str = "turning", workers: 
     if maneuver not in _RUNNERS:
         raise InputError(f"unknown manoeuvre {maneuver!r}: expected one of {', '.join(_RUNNERS)}")
     kwargs.setdefault("on_divergence", "flag")
+    # the setting of this process, for every chunk wherever it runs
+    kernel = kernel_choice(kernel)
     if maneuver != "course-keeping":
         kwargs.setdefault("trajectory", False)
+        kwargs["kernel"] = kernel
+    elif kernel == "numba":
+        raise InputError("kernel 'numba' cannot run course keeping (the autopilot runs on "
+                         "numpy); use kernel='numpy' or 'auto'")
     n_members = model.batch_size or 1
     for v in kwargs.values():
         if isinstance(v, np.ndarray) and v.ndim == 1:

@@ -6,9 +6,10 @@
 (batches in chunks on any executor).
 """
 
-from pmmkit.simulation.integration import (DEFAULT_STEP_PRIME, Controller, Rudder,
-                                           SimulationDiverged, Trajectory, divergence_message,
-                                           integrate)
+from pmmkit.simulation.integration import (DEFAULT_STEP_PRIME, KERNELS, Controller, Rudder,
+                                           SimulationDiverged, Trajectory, compiled_path,
+                                           divergence_message, integrate, kernel_choice)
 
 __all__ = ["Rudder", "Controller", "Trajectory", "integrate", "DEFAULT_STEP_PRIME",
-           "SimulationDiverged", "divergence_message"]
+           "SimulationDiverged", "divergence_message", "KERNELS", "kernel_choice",
+           "compiled_path"]

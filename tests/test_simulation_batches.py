@@ -123,7 +123,8 @@ def test_batch_engine_is_the_reference_engine(kvlcc2):
         state = rng.bit_generator.state
         a = ref.integrate_reference(mc, make(), t_max=t_max)
         rng.bit_generator.state = state
-        b = integrate(mc, make(), t_max=t_max)
+        # the numpy engine (the compiled one: tests/test_compiled_kernel.py)
+        b = integrate(mc, make(), t_max=t_max, kernel="numpy")
         for k in ("x", "y", "psi", "u", "v", "r", "delta"):
             assert rel(getattr(b, k), getattr(a, k)) <= 1e-12, k
 

@@ -50,109 +50,125 @@ _EVENT_ITER = 30  # pmmkit.simulation.integration
 _MAX_EVENTS_PER_STEP = 8
 
 _jit = numba.njit(cache=True, error_model="numpy", nogil=True)
+_inline = numba.njit(cache=True, error_model="numpy", nogil=True, inline="always")
 
 
 # -- forces ---------------------------------------------------------------------------------
-@_jit
-def _poly(s0, s1, s2, s3, exps, fterm, coef, i):
-    """X', Y', N' of member ``i``: the sum over the table's terms, coefficient times monomial."""
+# A model is three arrays, so that no call in the hot loop unpacks a tuple of arrays (each
+# unpacked array costs an atomic reference count, which made the right-hand side 2x dearer):
+# W (n_members, k) floats of member i in row i: the force parameters (MMG_KEYS or ABK_KEYS),
+# then the inverse mass matrix (i11, i22, i23, i32, i33) from column ix[3], then the
+# polynomial's coefficients from column ix[4]; ix ints: kind, carriage, rigid, the two column
+# offsets, the polynomial's monomial count, term count and force bounds (_HEAD values), then
+# its left, right and slot indices (_poly); mono: the polynomial's scratch row.
+_HEAD = 9
+
+
+@_inline
+def _poly(s0, s1, s2, s3, W, ix, mono, i):
+    """X', Y', N' of member ``i`` in the states ``s0`` .. ``s3``.
+
+    ``mono`` holds the four states, 1.0, then each higher monomial as the product of a
+    lower one and a state (``left * right``), as :meth:`Polynomial.evaluate_rows` builds
+    them; the terms, sorted by force (X ``[0, nx)``, Y ``[nx, nxy)``, N the rest), are
+    coefficient times monomial ``slot``."""
+    nl, nt, nx, nxy, c0 = ix[5], ix[6], ix[7], ix[8], ix[4]
+    mono[0] = s0
+    mono[1] = s1
+    mono[2] = s2
+    mono[3] = s3
+    for k in range(nl):
+        mono[k + 5] = mono[ix[_HEAD + k]] * mono[ix[_HEAD + nl + k]]
+    sl = _HEAD + 2 * nl
     X = 0.0
+    for t in range(nx):
+        X += W[i, c0 + t] * mono[ix[sl + t]]
     Y = 0.0
+    for t in range(nx, nxy):
+        Y += W[i, c0 + t] * mono[ix[sl + t]]
     N = 0.0
-    nv = exps.shape[1]
-    for t in range(exps.shape[0]):
-        m = coef[i, t]
-        for j in range(nv):
-            x = s0 if j == 0 else (s1 if j == 1 else (s2 if j == 2 else s3))
-            for _ in range(exps[t, j]):
-                m = m * x
-        f = fterm[t]
-        if f == 0:
-            X += m
-        elif f == 1:
-            Y += m
-        else:
-            N += m
+    for t in range(nxy, nt):
+        N += W[i, c0 + t] * mono[ix[sl + t]]
     return X, Y, N
 
 
-@_jit
-def _mmg(u, v, r, d, P, exps, fterm, coef, i):
+@_inline
+def _mmg(u, v, r, d, sd, cd, W, ix, mono, i):
     """(FX, FY, FN) of the MMG model, as :func:`pmmkit.models.mmg._batch_forces` orders them."""
     U2 = u * u + v * v
     U = math.sqrt(U2)
     vp = v / U
-    rp = r * P[28, i] / U
+    rp = r * W[i, 28] / U
     beta = math.atan2(-v, u)
-    X, Y, N = _poly(vp, rp, 0.0, 0.0, exps, fterm, coef, i)
-    betaP = beta - P[0, i] * rp
-    w = 1.0 - math.exp(abs(betaP) * P[2, i])
-    w = w * (P[3, i] if betaP > 0 else P[4, i]) + 1.0
-    w = w * P[5, i]
-    J = u * w / P[6, i]
-    KT = (P[9, i] * J + P[8, i]) * J + P[7, i]
+    X, Y, N = _poly(vp, rp, 0.0, 0.0, W, ix, mono, i)
+    betaP = beta - W[i, 0] * rp
+    w = 1.0 - math.exp(abs(betaP) * W[i, 2])
+    w = w * (W[i, 3] if betaP > 0 else W[i, 4]) + 1.0
+    w = w * W[i, 5]
+    J = u * w / W[i, 6]
+    KT = (W[i, 9] * J + W[i, 8]) * J + W[i, 7]
     race = 8.0 * KT / (math.pi * J * J) + 1.0
-    race = (math.sqrt(race) - 1.0) * P[10, i] + 1.0
-    s = math.sqrt(P[11, i] * race * race + 1.0 - P[11, i])
-    uR = P[12, i] * u * w * s
-    betaR = beta - P[1, i] * rp
-    vR = U * (P[14, i] if betaR < 0 else P[15, i]) * betaR
+    race = (math.sqrt(race) - 1.0) * W[i, 10] + 1.0
+    s = math.sqrt(W[i, 11] * race * race + 1.0 - W[i, 11])
+    uR = W[i, 12] * u * w * s
+    betaR = beta - W[i, 1] * rp
+    vR = U * (W[i, 14] if betaR < 0 else W[i, 15]) * betaR
     alpha = d - math.atan2(vR, uR)
-    FN = (uR * uR + vR * vR) * P[16, i] * P[17, i] * math.sin(alpha)
-    q = P[27, i] * U2
-    X = (X - P[18, i]) * q
+    FN = (uR * uR + vR * vR) * W[i, 16] * W[i, 17] * math.sin(alpha)
+    q = W[i, 27] * U2
+    X = (X - W[i, 18]) * q
     Y = Y * q
-    N = N * (q * P[28, i])
-    X += KT * P[13, i] * P[19, i]
-    cd = math.cos(d)
-    X += P[20, i] * FN * math.sin(d)
-    Y += P[21, i] * FN * cd
-    N += P[22, i] * FN * cd
-    X += P[23, i] * v * r
-    X += P[25, i] * r * r
-    Y += P[24, i] * u * r
-    N += P[26, i] * u * r
+    N = N * (q * W[i, 28])
+    X += KT * W[i, 13] * W[i, 19]
+    X += W[i, 20] * FN * sd
+    Y += W[i, 21] * FN * cd
+    N += W[i, 22] * FN * cd
+    X += W[i, 23] * v * r
+    X += W[i, 25] * r * r
+    Y += W[i, 24] * u * r
+    N += W[i, 26] * u * r
     return X, Y, N
 
 
-@_jit
-def _abkowitz(u, v, r, d, P, exps, fterm, coef, i, carriage, rigid):
+@_inline
+def _abkowitz(u, v, r, d, W, ix, mono, i):
     """(FX, FY, FN) of the Abkowitz model, as its ``stacked`` forces order them."""
-    if carriage:
-        U = P[2, i]
+    if ix[1]:  # carriage speed
+        U = W[i, 2]
     else:
         U = math.sqrt(u * u + v * v)
-    du = (u - P[0, i]) / U
-    rp = r * P[5, i] / U
-    X, Y, N = _poly(du, v / U, rp, d, exps, fterm, coef, i)
+    du = (u - W[i, 0]) / U
+    rp = r * W[i, 5] / U
+    X, Y, N = _poly(du, v / U, rp, d, W, ix, mono, i)
     U2 = U * U
-    N = N * (P[4, i] * U2)
-    U2 = U2 * P[3, i]
-    X = X * U2 + P[1, i]
+    N = N * (W[i, 4] * U2)
+    U2 = U2 * W[i, 3]
+    X = X * U2 + W[i, 1]
     Y = Y * U2
-    if rigid:
-        X += (v * r + P[6, i] * r * r) * P[7, i]
-        Y += P[8, i] * u * r
-        N += P[9, i] * u * r
+    if ix[2]:  # rigid-body terms
+        X += (v * r + W[i, 6] * r * r) * W[i, 7]
+        Y += W[i, 8] * u * r
+        N += W[i, 9] * u * r
     return X, Y, N
 
 
-@_jit
-def _rates(y, d, M, i):
-    """The six state rates of member ``i`` at the state tuple ``y`` and rudder angle ``d``."""
+@_inline
+def _rates(y, d, sd, cd, W, ix, mono, i):
+    """The six state rates of member ``i`` at the state tuple ``y`` and rudder angle ``d``
+    (``sd``, ``cd``: its sine and cosine)."""
     u, v, r, psi = y[0], y[1], y[2], y[5]
-    kind, P, exps, fterm, coef, inv, carriage, rigid = M
-    if kind == 0:
-        FX, FY, FN = _mmg(u, v, r, d, P, exps, fterm, coef, i)
+    if ix[0] == 0:
+        FX, FY, FN = _mmg(u, v, r, d, sd, cd, W, ix, mono, i)
     else:
-        FX, FY, FN = _abkowitz(u, v, r, d, P, exps, fterm, coef, i, carriage, rigid)
+        FX, FY, FN = _abkowitz(u, v, r, d, W, ix, mono, i)
     c, s = math.cos(psi), math.sin(psi)
-    return (FX * inv[0, i], inv[1, i] * FY + inv[2, i] * FN, inv[3, i] * FY + inv[4, i] * FN,
-            u * c - v * s, u * s + v * c, r)
+    m = ix[3]
+    return (FX * W[i, m], W[i, m + 1] * FY + W[i, m + 2] * FN,
+            W[i, m + 3] * FY + W[i, m + 4] * FN, u * c - v * s, u * s + v * c, r)
 
 
 # -- the rudder law and RK4 -----------------------------------------------------------------
-@_jit
+@_inline
 def _angle(law, i, t):
     """Rudder angle of member ``i`` at ``t`` (:meth:`Rudder.angle`); ``law`` rows: start,
     t_order, order, rate."""
@@ -162,19 +178,29 @@ def _angle(law, i, t):
 
 
 @_jit
-def _rk4(y, t0, h, law, M, i):
+def _rk4(y, t0, h, law, W, ix, mono, i):
     hh = 0.5 * h
     d1, d2, d4 = _angle(law, i, t0), _angle(law, i, t0 + hh), _angle(law, i, t0 + h)
-    k1 = _rates(y, d1, M, i)
+    # the rudder's sine and cosine once per angle (it holds its order most of the time)
+    s1, c1 = math.sin(d1), math.cos(d1)
+    if d2 == d1:
+        s2, c2 = s1, c1
+    else:
+        s2, c2 = math.sin(d2), math.cos(d2)
+    if d4 == d2:
+        s4, c4 = s2, c2
+    else:
+        s4, c4 = math.sin(d4), math.cos(d4)
+    k1 = _rates(y, d1, s1, c1, W, ix, mono, i)
     y2 = (y[0] + hh * k1[0], y[1] + hh * k1[1], y[2] + hh * k1[2], y[3] + hh * k1[3],
           y[4] + hh * k1[4], y[5] + hh * k1[5])
-    k2 = _rates(y2, d2, M, i)
+    k2 = _rates(y2, d2, s2, c2, W, ix, mono, i)
     y3 = (y[0] + hh * k2[0], y[1] + hh * k2[1], y[2] + hh * k2[2], y[3] + hh * k2[3],
           y[4] + hh * k2[4], y[5] + hh * k2[5])
-    k3 = _rates(y3, d2, M, i)
+    k3 = _rates(y3, d2, s2, c2, W, ix, mono, i)
     y4 = (y[0] + h * k3[0], y[1] + h * k3[1], y[2] + h * k3[2], y[3] + h * k3[3],
           y[4] + h * k3[4], y[5] + h * k3[5])
-    k4 = _rates(y4, d4, M, i)
+    k4 = _rates(y4, d4, s4, c4, W, ix, mono, i)
     h6 = h / 6.0
     return (y[0] + h6 * ((k2[0] + k3[0]) * 2.0 + k1[0] + k4[0]),
             y[1] + h6 * ((k2[1] + k3[1]) * 2.0 + k1[1] + k4[1]),
@@ -185,22 +211,22 @@ def _rk4(y, t0, h, law, M, i):
 
 
 @_jit
-def _advance(y, t0, t1, law, M, i):
+def _advance(y, t0, t1, law, W, ix, mono, i):
     """:meth:`_Engine.advance` of member ``i``: one RK4 step, split at the rudder's kink."""
     h = t1 - t0
     tk = law[1, i] + abs(law[2, i] - law[0, i]) / law[3, i]
     tol = 1e-9 * max(abs(h), 1e-12)
     if tk > t0 + tol and tk < t1 - tol:
-        return _rk4(_rk4(y, t0, tk - t0, law, M, i), tk, t1 - tk, law, M, i)
-    return _rk4(y, t0, h, law, M, i)
+        return _rk4(_rk4(y, t0, tk - t0, law, W, ix, mono, i), tk, t1 - tk, law, W, ix, mono, i)
+    return _rk4(y, t0, h, law, W, ix, mono, i)
 
 
-@_jit
+@_inline
 def _col(a, i):
     return (a[0, i], a[1, i], a[2, i], a[3, i], a[4, i], a[5, i])
 
 
-@_jit
+@_inline
 def _put(a, i, y):
     for j in range(6):
         a[j, i] = y[j]
@@ -211,7 +237,7 @@ def _put(a, i, y):
 # 5 release time (state), 6 executes of the manoeuvre, 7 time after the release;
 # count (int state); records (3, n_members, width): execute (or release) times, headings and
 # the sample whose step they fell in (for a recorder told the samples after the kernel ran)
-@_jit
+@_inline
 def _event(law_kind, C, count, y, i):
     if law_kind == 1:
         if count[i] < C[6, i]:
@@ -222,7 +248,7 @@ def _event(law_kind, C, count, y, i):
     return C[0, i] * y[5] - C[2, i]
 
 
-@_jit
+@_inline
 def _command(law, i, t, order):
     now = _angle(law, i, t)
     law[0, i] = now
@@ -247,7 +273,7 @@ def _on_event(law_kind, C, count, rec, law, i, t, y, j1):
         rec[2, i, 0] = j1
 
 
-@_jit
+@_inline
 def _finished(law_kind, has_end, C, count, t, y5, i):
     if law_kind == 0:
         return C[0, i] * y5 >= C[3, i]
@@ -260,7 +286,8 @@ def _finished(law_kind, has_end, C, count, t, y5, i):
 
 
 @_jit
-def _locate(hits, nh, ys, ts, yend, tend, ga0, gb0, law_kind, C, count, law, M, tev, yev):
+def _locate(hits, nh, ys, ts, yend, tend, ga0, gb0, law_kind, C, count, law, W, ix, mono,
+            tev, yev):
     """:func:`_locate` of the members ``hits[:nh]`` together (the numpy iteration of one
     step's events runs until all of them have converged)."""
     ta = np.empty(nh)
@@ -285,7 +312,7 @@ def _locate(hits, nh, ys, ts, yend, tend, ga0, gb0, law_kind, C, count, law, M, 
             i = hits[q]
             x = ta[q] - ga[q] * (tb[q] - ta[q]) / (gb[q] - ga[q])
             tc[q] = min(max(x, ta[q]), tb[q])
-            y = _advance(_col(ys, i), ts[i], tc[q], law, M, i)
+            y = _advance(_col(ys, i), ts[i], tc[q], law, W, ix, mono, i)
             _put(yc, q, y)
             gc[q] = _event(law_kind, C, count, y, i)
             if gc[q] >= 0:
@@ -313,13 +340,13 @@ def _locate(hits, nh, ys, ts, yend, tend, ga0, gb0, law_kind, C, count, law, M, 
 
 
 @_jit
-def _step(y, t0, t1, y1, law, M, law_kind, C, count, rec, ys, ts, hits, ga, gb, yend, tend,
-          tev, yev, j1):
+def _step(y, t0, t1, y1, law, W, ix, mono, law_kind, C, count, rec, ys, ts, hits, ga, gb,
+          yend, tend, tev, yev, j1):
     """:func:`_step` of the batch: the RK4 step of every member into ``y1``, then the state
     events inside it, member groups as the numpy step forms them."""
     n = y.shape[1]
     for i in range(n):
-        _put(y1, i, _advance(_col(y, i), t0, t1, law, M, i))
+        _put(y1, i, _advance(_col(y, i), t0, t1, law, W, ix, mono, i))
     if law_kind == 0:
         return
     for i in range(n):
@@ -346,13 +373,14 @@ def _step(y, t0, t1, y1, law, M, law_kind, C, count, rec, ys, ts, hits, ga, gb, 
                 nh += 1
         if nh == 0:
             break
-        _locate(hits, nh, ys, ts, yend, tend, ga, gb, law_kind, C, count, law, M, tev, yev)
+        _locate(hits, nh, ys, ts, yend, tend, ga, gb, law_kind, C, count, law, W, ix, mono,
+                tev, yev)
         for q in range(nh):
             i = hits[q]
             _on_event(law_kind, C, count, rec, law, i, tev[q], _col(yev, q), j1)
         for q in range(nh):
             i = hits[q]
-            ynew = _advance(_col(yev, q), tev[q], t1, law, M, i)
+            ynew = _advance(_col(yev, q), tev[q], t1, law, W, ix, mono, i)
             for j in range(6):
                 ys[j, i] = yev[j, q]
             ts[i] = tev[q]
@@ -362,7 +390,7 @@ def _step(y, t0, t1, y1, law, M, law_kind, C, count, rec, ys, ts, hits, ga, gb, 
 
 
 @_jit
-def _run(n0, n1, dt, y, law, M, law_kind, has_end, C, count, rec, lo, hi, raise_first,
+def _run(n0, n1, dt, y, law, W, ix, mono, law_kind, has_end, C, count, rec, lo, hi, raise_first,
          diverged, t_div, before, after, finished, done, last, out):
     """Output steps ``n0`` .. ``n1 - 1`` of :func:`_rk4_loop`, sample j + 1 of step j into
     ``out[j - n0]`` (u, v, r, x, y, psi, delta; NaN for members that blew up); ``last``: the
@@ -383,7 +411,7 @@ def _run(n0, n1, dt, y, law, M, law_kind, has_end, C, count, rec, lo, hi, raise_
     t = n0 * dt
     for step in range(n0, n1):
         t1 = (step + 1) * dt
-        _step(y, t, t1, y1, law, M, law_kind, C, count, rec, ys, ts, hits, ga, gb, yend,
+        _step(y, t, t1, y1, law, W, ix, mono, law_kind, C, count, rec, ys, ts, hits, ga, gb, yend,
               tend, tev, yev, step + 1)
         for i in range(n):
             if diverged[i]:
@@ -438,22 +466,50 @@ def _rows(a, n) -> np.ndarray:
     return np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=float), (n,)))
 
 
+def _poly_tables(poly):
+    """The polynomial's indices as :func:`_poly` reads them: ``left``, ``right``, ``slot``
+    (terms sorted by force), the force bounds, the term order and the monomial count."""
+    slots: dict[tuple, int] = {}
+    left, right = [], []
+    nv = len(poly.variables)
+
+    def build(ex):
+        if sum(ex) == 0:
+            return 4  # the constant 1.0
+        if sum(ex) == 1:
+            return ex.index(1)  # a state itself
+        if ex not in slots:
+            j = next(j for j, e in enumerate(ex) if e)
+            low = tuple(e - (k == j) for k, e in enumerate(ex))
+            a = build(low)  # the lower monomial first
+            left.append(a)
+            right.append(j)
+            slots[ex] = 4 + len(left)
+        return slots[ex]
+    order = [t for f in "XYN" for t, g in enumerate(poly.forces) if g == f]
+    slot = [build(tuple(int(e) for e in poly.exponents[t]) + (0,) * (4 - nv)) for t in order]
+    nx = sum(1 for f in poly.forces if f == "X")
+    nxy = nx + sum(1 for f in poly.forces if f == "Y")
+    return left, right, slot, nx, nxy, order
+
+
 def _model_tables(prep, n):
-    """The kernel's model tuple from the prepared model: its forces' ``stacked.kernel``
-    (kind, parameter products, polynomial) and the inverse mass matrix."""
+    """``W``, ``ix``, ``mono`` of the prepared model (the layout above :func:`_poly`): its
+    forces' ``stacked.kernel`` (kind, parameter products, polynomial) and the inverse mass
+    matrix."""
     kind, params, poly = prep.forces.stacked.kernel
     keys = MMG_KEYS if kind == "mmg" else ABK_KEYS
-    P = np.stack([_rows(params[k], n) for k in keys])
-    exps = np.ascontiguousarray(poly.exponents, dtype=np.int64)
-    if exps.shape[1] < 4:  # the MMG hull's (v', r'): the kernel reads up to four states
-        exps = np.hstack([exps, np.zeros((exps.shape[0], 4 - exps.shape[1]), np.int64)])
-    fterm = np.array(["XYN".index(f) for f in poly.forces], dtype=np.int64)
-    coef = (np.stack([_rows(poly.value(name), n) for name in poly.names], axis=1)
-            if poly.names else np.zeros((n, 0)))
-    inv = np.stack([_rows(a, n) for a in prep._inverse()])
-    carriage = bool(params.get("carriage", False))
-    rigid = bool(params.get("rigid", False))
-    return (_MODEL[kind], P, exps, fterm, np.ascontiguousarray(coef), inv, carriage, rigid)
+    left, right, slot, nx, nxy, order = _poly_tables(poly)
+    cols = ([_rows(params[k], n) for k in keys] + [_rows(a, n) for a in prep._inverse()]
+            + [_rows(poly.value(poly.names[t]), n) for t in order])
+    W = np.ascontiguousarray(np.stack(cols, axis=1))
+    head = [_MODEL[kind], bool(params.get("carriage", False)), bool(params.get("rigid", False)),
+            len(keys), len(keys) + 5, len(left), len(slot), nx, nxy]
+    assert len(head) == _HEAD
+    ix = np.array(head + left + right + slot, dtype=np.int64)
+    mono = np.zeros(5 + len(left))
+    mono[4] = 1.0
+    return W, ix, mono
 
 
 def _law_tables(ctrl, n):
@@ -531,7 +587,7 @@ def integrate_rk4(prep, ctrl, rudder, y, dt, n_steps, on_divergence, recorder, k
     keep : bool
         Keep every sample (else the last one only).
     block : int, optional
-        Steps per kernel call (default: ~16 MB of samples).
+        Steps per kernel call (default: 32 without ``keep``, else up to 256).
 
     Returns
     -------
@@ -542,7 +598,7 @@ def integrate_rk4(prep, ctrl, rudder, y, dt, n_steps, on_divergence, recorder, k
         ``after`` set); ``steps`` the steps run.
     """
     n = prep.batch_size
-    M = _model_tables(prep, n)
+    W, ix, mono = _model_tables(prep, n)
     law_kind, has_end, C, count, rec = _law_tables(ctrl, n)
     law = np.stack([rudder.start, rudder.t_order, rudder.order, rudder.rate]).astype(float)
     y = np.array(y, dtype=float, order="C")
@@ -559,7 +615,9 @@ def integrate_rk4(prep, ctrl, rudder, y, dt, n_steps, on_divergence, recorder, k
     if recorder is not None:
         recorder.start(first)
     if block is None:
-        block = int(max(8, min(512, 16e6 // (56 * n))))
+        # samples of a block: ~2 kB a member when only the last is kept (a kernel call costs
+        # ~10 us), up to 256 steps (~16 MB at most) when all are
+        block = 32 if not keep else int(max(32, min(256, 16e6 // (56 * n))))
     store = [first[None]]
     last = first.copy()
     raised = None
@@ -567,7 +625,7 @@ def integrate_rk4(prep, ctrl, rudder, y, dt, n_steps, on_divergence, recorder, k
     while k < n_steps:
         n1 = min(k + block, n_steps)
         out = np.empty((n1 - k, 7, n))
-        got, status = _run(k, n1, dt, y, law, M, law_kind, has_end, C, count, rec, lo, hi,
+        got, status = _run(k, n1, dt, y, law, W, ix, mono, law_kind, has_end, C, count, rec, lo, hi,
                            on_divergence == "raise", diverged, t_div, before, after, finished,
                            done, last, out)
         out = out[:got]

@@ -210,7 +210,7 @@ def _rk4(y, t0, h, law, W, ix, mono, i):
             y[5] + h6 * ((k2[5] + k3[5]) * 2.0 + k1[5] + k4[5]))
 
 
-@_jit
+@_inline
 def _advance(y, t0, t1, law, W, ix, mono, i):
     """:meth:`_Engine.advance` of member ``i``: one RK4 step, split at the rudder's kink."""
     h = t1 - t0

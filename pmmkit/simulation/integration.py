@@ -521,6 +521,11 @@ def _step(engine: _Engine, ctrl: Controller, y0, t0: float, t1: float):
 #: ``auto`` the compiled kernel where it applies and numba is installed, else numpy;
 #: ``numpy`` always numpy; ``numba`` the compiled kernel or an error saying why not.
 KERNELS = ("auto", "numpy", "numba")
+#: The largest batch "auto" gives the compiled kernel: its cost per member is ~1.3x numpy's
+#: at a thousand members (numpy's elementwise atan2, exp, sin run on SIMD lanes, the kernel's
+#: on libm one member at a time), while a small batch costs it a tenth of numpy's fixed cost
+#: per call (benchmarks/results_simulate.md: the two paths cross near 500 members).
+AUTO_MAX_MEMBERS = 500
 
 
 def kernel_choice(kernel: str | None = None) -> str:
@@ -584,8 +589,8 @@ def compiled_path(kernel: str | None, prep: Prepared, controller: Controller,
     Returns
     -------
     bool
-        "auto": True for a batch of two or more that the kernel covers with numba
-        installed; "numpy": False; "numba": True.
+        "auto": True for a batch of 2 to :data:`AUTO_MAX_MEMBERS` members that the kernel
+        covers, with numba installed; "numpy": False; "numba": True.
 
     Raises
     ------
@@ -598,7 +603,7 @@ def compiled_path(kernel: str | None, prep: Prepared, controller: Controller,
         return False
     why = _why_not_compiled(prep, controller, method, recorder)
     if k == "auto":
-        return why is None and prep.batch_size >= 2
+        return why is None and 2 <= prep.batch_size <= AUTO_MAX_MEMBERS
     if why is not None:
         raise InputError(f"kernel 'numba' cannot run this simulation: {why}; use "
                          "kernel='numpy' (or PMMKIT_KERNEL=numpy)")

@@ -686,10 +686,10 @@ def simulate_batch(model: ManoeuvringModel, maneuver: str = "turning", workers: 
         one core; give n_members / n_workers or less to spread a batch over n workers).
     kernel : {"auto", "numpy", "numba"}, optional
         Where the chunks are integrated (default ``PMMKIT_KERNEL`` of this process, else
-        "auto"; :func:`pmmkit.simulation.integration.compiled_path`): "auto" runs turning
-        circles and zig-zags of MMG and Abkowitz models on the compiled kernel when numba is
-        installed (``pip install "pmmkit[fast]"``), the same numbers to rounding; course
-        keeping runs on numpy.
+        "auto"; :func:`pmmkit.simulation.integration.compiled_path`): "auto" runs chunks of
+        2 to 500 turning circles or zig-zags of an MMG or Abkowitz model on the compiled
+        kernel when numba is installed (``pip install "pmmkit[fast]"``), the same numbers to
+        rounding, and larger chunks on numpy (faster there); course keeping runs on numpy.
     **kwargs
         Passed to the manoeuvre function (``rudder_deg``, ``side``, ``U0`` may be arrays).
         The time step and the run length are those of the whole batch (from its smallest

@@ -188,29 +188,121 @@ def trim_effect():
     return rates
 
 
-SMALL_B = (1, 10, 100, 1000, 10000)
+SMALL_B = (1, 10, 100, 300, 1000, 10000)
 SMALL_SHIPS = ("kvlcc2", "mariner")
+
+
+def kernels_here():
+    """The kernels of the pmmkit on the path: ("numpy", "numba") where it has the compiled
+    path and numba is installed, ("numpy",) where it has not, (None,) for a tree before the
+    kernel setting (its one path is numpy's)."""
+    import importlib.util
+
+    import pmmkit.simulation as sim
+    if not hasattr(sim, "kernel_choice"):
+        return (None,)
+    return ("numpy", "numba") if importlib.util.find_spec("numba") else ("numpy",)
 
 
 def small_batch_times(ships=SMALL_SHIPS, sizes=SMALL_B, budget=2.0):
     """Least CPU time (s) of ``simulate_batch(ship, "turning", rudder_deg=35 x B)`` over repeats
-    (about ``budget`` s of runs per size, at least 3), per ship and batch size. CPU time: the
-    machine is shared, and a call waiting for a core is not slower code."""
+    (about ``budget`` s of runs per size, at least 3), per ship, batch size and kernel (key
+    "ship B kernel"; "numpy" for a tree without the setting). CPU time: the machine is shared,
+    and a call waiting for a core is not slower code."""
     out = {}
-    for ship in ships:
-        m = load_model(ship)
-        for B in sizes:
-            rud = np.full(B, 35.0)
-            c0 = time.process_time()
-            simulate_batch(m, "turning", rudder_deg=rud)  # warm-up, and the cost of one
-            one = time.process_time() - c0
-            best = one
-            for _ in range(max(3, min(25, int(budget / max(one, 1e-4))))):
+    for kernel in kernels_here():
+        extra = {} if kernel is None else {"kernel": kernel}
+        for ship in ships:
+            m = load_model(ship)
+            for B in sizes:
+                if B == 1 and kernel == "numba":
+                    continue  # a single run is on Python floats on every path
+                rud = np.full(B, 35.0)
                 c0 = time.process_time()
-                simulate_batch(m, "turning", rudder_deg=rud)
-                best = min(best, time.process_time() - c0)
-            out[f"{ship} {B}"] = best
+                simulate_batch(m, "turning", rudder_deg=rud, **extra)  # warm-up, cost of one
+                one = time.process_time() - c0
+                best = one
+                for _ in range(max(3, min(25, int(budget / max(one, 1e-4))))):
+                    c0 = time.process_time()
+                    simulate_batch(m, "turning", rudder_deg=rud, **extra)
+                    best = min(best, time.process_time() - c0)
+                out[f"{ship} {B} {kernel or 'numpy'}"] = best
     return out
+
+
+_COMPILE_CHILD = """
+import time, warnings, numpy as np
+warnings.simplefilter("ignore")
+from pmmkit.models import load_model
+from pmmkit.simulation.manoeuvres import simulate_batch
+m = load_model("kvlcc2")
+rud = np.full(10, 35.0)
+simulate_batch(m, "turning", rudder_deg=rud, kernel="numpy")  # imports, numpy warm
+c0, t0 = time.process_time(), time.perf_counter()
+simulate_batch(m, "turning", rudder_deg=rud, kernel="numba")
+first = (time.perf_counter() - t0, time.process_time() - c0)
+c0, t0 = time.process_time(), time.perf_counter()
+simulate_batch(m, "turning", rudder_deg=rud, kernel="numba")
+again = (time.perf_counter() - t0, time.process_time() - c0)
+print(first[0] - again[0], first[1] - again[1])
+"""
+
+
+def compile_times():
+    """The compiled kernel's first call in a fresh process, less a second call: with an
+    empty numba cache (compiling, ``cache=True`` then writes it) and again in a new process
+    with that cache (loading it). Returns ((wall, CPU) compiling, (wall, CPU) loading), s."""
+    import subprocess
+    import tempfile
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for _ in range(2):
+            text = subprocess.run([sys.executable, "-c", _COMPILE_CHILD], env=env, check=True,
+                                  capture_output=True, text=True).stdout
+            out.append(tuple(float(x) for x in text.split()[-2:]))
+    return out[0], out[1]
+
+
+C_KERNEL = Path(__file__).with_name("c_kernel_mmg.c")
+
+
+def c_kernel_time(m, B=10000):
+    """Least CPU time per circle (s) of the C reference kernel (``c_kernel_mmg.c``, built here
+    with gcc -O3 -march=native: the same MMG right-hand side and RK4, vectorised over members),
+    KVLCC2 35 deg turns to 540 deg, and its tactical diameter / L; None without gcc."""
+    import shutil
+    import subprocess
+    import tempfile
+    gcc = shutil.which("gcc")
+    if gcc is None or not C_KERNEL.exists():
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = str(Path(tmp) / "c_kernel")
+        subprocess.run([gcc, "-O3", "-march=native", "-ffast-math", "-fopenmp-simd", "-o", exe,
+                        str(C_KERNEL), "-lm"], check=True, capture_output=True)
+        args = c_kernel_args(m, B)
+        best, td = math.inf, math.nan
+        for _ in range(3):
+            text = subprocess.run([exe] + args, check=True, capture_output=True,
+                                  text=True).stdout.split()
+            best, td = min(best, float(text[0]) / B), float(text[1])
+    return best, td
+
+
+def c_kernel_args(m, B):
+    """The command line of the C kernel: batch size, L, U0, step, rudder rate, then the MMG
+    parameter products and hull coefficients as the model's prepared forces hold them."""
+    from pmmkit.simulation._compiled import MMG_KEYS, _model_tables
+    U0 = m.operation.U0
+    prep = m.prepare(np.full(2, U0))
+    W, ix, _ = _model_tables(prep, 2)
+    hull = m.hull
+    names = ("Xvv", "Xvr", "Xrr", "Xvvvv", "Yv", "Yr", "Yvvv", "Yvvr", "Yvrr", "Yrrr", "Nv",
+             "Nr", "Nvvv", "Nvvr", "Nvrr", "Nrrr")
+    vals = ([B, m.ship.L, U0, DEFAULT_STEP_PRIME * m.ship.L / U0, m.operation.rudder_rate]
+            + list(W[0, :len(MMG_KEYS) + 5]) + [float(hull.value(n)) for n in names])
+    return [repr(float(v)) if not isinstance(v, int) else str(v) for v in vals]
 
 
 def small_batch_rounds(baseline, rounds=3):

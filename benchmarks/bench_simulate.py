@@ -8,10 +8,13 @@ run, and writes ``benchmarks/results_simulate.md``:
   shipmmg 0.0.11 on the same case when it is installed (its time at a converged tolerance and
   at its loose default; the ratio worded "N x faster" or "N x slower");
 * small batches: the CPU time of ``simulate_batch(kvlcc2 | mariner, "turning")`` at
-  B = 1, 10, 100, 1,000, 10,000 runs, per circle, and the fit t = a + b B (a: the fixed cost
-  of a call, targets a <= 5 ms, B = 10 <= 0.5 ms and B = 100 <= 0.15 ms per circle); with
+  B = 1, 10, 100, 300, 1,000, 10,000 runs, per circle, on the numpy path and (numba
+  installed) on the compiled kernel, and the fit t = a + b B of each (a: the fixed cost of a
+  call, targets a <= 5 ms, B = 10 <= 0.5 ms and B = 100 <= 0.15 ms per circle); with
   ``--baseline DIR`` the same figures of the pmmkit checkout DIR, measured in the same run by
-  child processes taken in turn (old, new, old, new ...), and the ratios;
+  child processes taken in turn (old, new, old, new ...), and the ratios; the 10,000 batch
+  against the C reference kernel ``c_kernel_mmg.c`` (built with gcc in the run, when gcc is
+  there); the compiled kernel's compile and cache-load times in fresh processes;
 * batch: turning circles per second and bytes per member for 1,000 and 10,000 runs with the
   indices only (``simulate_batch``, recorded while integrating; targets >= 10,000/s and
   <= 5 kB per member) and with every trajectory kept (``turning_circle`` on arrays);
@@ -326,20 +329,22 @@ def small_batch_rounds(baseline, rounds=3):
     return best
 
 
-def fixed_cost_fit(times, ship, sizes=(10, 100, 1000)):
+def fixed_cost_fit(times, ship, kernel="numpy", sizes=(10, 100, 1000)):
     """(a, b) of t = a + b B by least squares over the batch sizes of one chunk (a: s per
-    call, b: s per circle)."""
+    call, b: s per circle), of one kernel's times."""
     B = np.array(sizes, dtype=float)
-    t = np.array([times[f"{ship} {int(b)}"] for b in sizes])
+    t = np.array([times[f"{ship} {int(b)} {kernel}"] for b in sizes])
     b, a = np.polyfit(B, t, 1)
     return a, b
 
 
 def small_batch_section(say, baseline, rounds):
-    """The small-batch section of the results (module docstring)."""
+    """The small-batch section of the results (module docstring), both kernels of this tree
+    and the baseline's one."""
     best = small_batch_rounds(baseline, rounds)
     new = best["new"]
     old = best.get("old")
+    compiled = any(k.endswith(" numba") for k in new)
     if old:
         import subprocess
         try:  # the baseline named by its commit, not by where it was checked out
@@ -348,60 +353,101 @@ def small_batch_section(say, baseline, rounds):
             baseline = f"{rev} (a clean checkout)"
         except (OSError, subprocess.CalledProcessError):
             pass
-    say("## Small batches: the fixed cost of a call")
+    say("## Small batches: the fixed cost of a call, numpy and compiled")
     say()
-    say("`simulate_batch(model, 'turning', rudder_deg=np.full(B, 35.0))`, indices only, least "
-        f"CPU time over repeats in each of {rounds} rounds of child processes"
+    say("`simulate_batch(model, 'turning', rudder_deg=np.full(B, 35.0), kernel=...)`, indices "
+        f"only, least CPU time over repeats in each of {rounds} rounds of child processes"
         + (f", the baseline `{baseline}` and this tree taken in turn (old, new, old, new ...)"
-           if old else "") + ". B = 1 runs on Python floats; B = 10,000 is two chunks of "
-        "5,000. The machine was shared with other benchmarks and test runs: CPU time, not "
-        "wall time, and least of the repeats.")
+           if old else "") + ". `numpy` is the array path (the baseline's only one), "
+        "`numba` the compiled kernel (pmmkit.simulation._compiled); `auto` takes the compiled "
+        "kernel for 2 to 500 members. B = 1 runs on Python floats on every path; B = 10,000 "
+        "is two chunks. The machine was shared with other benchmarks and test runs: CPU time, "
+        "not wall time, and least of the repeats.")
     say()
-    head = "| model | B | ms per call | ms per circle |"
-    rule = "|---|---|---|---|"
+    head = "| model | B | numpy ms per circle |"
+    rule = "|---|---|---|"
+    if compiled:
+        head += " numba ms per circle | numpy / numba |"
+        rule += "---|---|"
     if old:
-        head += " baseline ms per circle | baseline / this |"
+        head += " baseline ms per circle | baseline / this (auto) |"
         rule += "---|---|"
     say(head)
     say(rule)
     for ship in SMALL_SHIPS:
         for B in SMALL_B:
             k = f"{ship} {B}"
-            row = f"| {ship} | {B:,} | {1e3 * new[k]:.2f} | {1e3 * new[k] / B:.4f} |"
+            tn = new[k + " numpy"]
+            row = f"| {ship} | {B:,} | {1e3 * tn / B:.4f} |"
+            auto = tn
+            if compiled:
+                tc = new.get(k + " numba")
+                if tc is None:
+                    row += " (floats) | |"
+                else:
+                    row += f" {1e3 * tc / B:.4f} | {tn / tc:.2f}x |"
+                    if 2 <= B <= 500:
+                        auto = tc
             if old:
-                row += f" {1e3 * old[k] / B:.4f} | {old[k] / new[k]:.2f}x |"
+                to = old[k + " numpy"]
+                row += f" {1e3 * to / B:.4f} | {to / auto:.2f}x |"
             say(row)
     say()
     say("Fit t = a + b B over B = 10, 100, 1,000 (one chunk each): a is the fixed cost of a "
-        "call (the per-call overhead of ~590 right-hand sides of a KVLCC2 circle, ~800 of a "
+        "call (the per-call overhead of ~560 right-hand sides of a KVLCC2 circle, ~800 of a "
         "Mariner one), b the cost of one more circle.")
     say()
-    say("| model | a (fixed, ms) | b (us per circle) |" + (" baseline a | baseline b | a: "
-                                                            "baseline / this |" if old else ""))
-    say("|---|---|---|" + ("---|---|---|" if old else ""))
+    kernels = ("numpy", "numba") if compiled else ("numpy",)
+    say("| model | kernel | a (fixed, ms) | b (us per circle) |" + (" baseline a | baseline b |"
+                                                                    if old else ""))
+    say("|---|---|---|---|" + ("---|---|" if old else ""))
     fits = {}
     for ship in SMALL_SHIPS:
-        a, b = fixed_cost_fit(new, ship)
-        fits[ship] = (a, b)
-        row = f"| {ship} | {1e3 * a:.1f} | {1e6 * b:.1f} |"
-        if old:
-            ao, bo = fixed_cost_fit(old, ship)
-            row += f" {1e3 * ao:.1f} | {1e6 * bo:.1f} | {ao / a:.2f}x |"
-        say(row)
+        for kernel in kernels:
+            a, b = fixed_cost_fit(new, ship, kernel)
+            fits[ship, kernel] = (a, b)
+            row = f"| {ship} | {kernel} | {1e3 * a:.1f} | {1e6 * b:.1f} |"
+            if old:
+                ao, bo = fixed_cost_fit(old, ship)
+                row += f" {1e3 * ao:.1f} | {1e6 * bo:.1f} |"
+            say(row)
     say()
     k = "kvlcc2"
-    a, _ = fits[k]
+    kern = "numba" if compiled else "numpy"
+    a, _ = fits[k, kern]
+
     def met(ok):
         return "met" if ok else "not met"
-    c10, c100 = new[k + " 10"] / 10, new[k + " 100"] / 100
-    say(f"Targets (KVLCC2): fixed cost <= 5 ms: {1e3 * a:.1f} ms ({met(a <= 5e-3)}); "
-        f"B = 10 <= 0.5 ms per circle: {1e3 * c10:.2f} ms ({met(c10 <= 5e-4)}); "
-        f"B = 100 <= 0.15 ms per circle: {1e3 * c100:.3f} ms ({met(c100 <= 1.5e-4)}). "
-        "The big batch: "
-        f"{1e6 * new[k + ' 10000'] / 10000:.1f} us per circle; the issue's C kernel of the same "
-        "right-hand side (vectorised over members, one core, measured there, not here) ran "
-        f"7.0 us: {new[k + ' 10000'] / 10000 / 7.0e-6:.1f}x that (stretch target 3x).")
+    c10, c100 = new[f"{k} 10 {kern}"] / 10, new[f"{k} 100 {kern}"] / 100
+    big = {kk: new[f"{k} 10000 {kk}"] / 10000 for kk in kernels}
+    say(f"Targets (KVLCC2, the path `auto` takes there: {kern}): fixed cost <= 5 ms: "
+        f"{1e3 * a:.1f} ms ({met(a <= 5e-3)}); B = 10 <= 0.5 ms per circle: {1e3 * c10:.2f} ms "
+        f"({met(c10 <= 5e-4)}); B = 100 <= 0.15 ms per circle: {1e3 * c100:.3f} ms "
+        f"({met(c100 <= 1.5e-4)}).")
     say()
+    m = load_model(k)
+    ref = c_kernel_time(m)
+    text = "The big batch (10,000): " + ", ".join(
+        f"{kk} {1e6 * t:.1f} us per circle" for kk, t in big.items())
+    if ref is None:
+        text += ("; the issue's C kernel of the same right-hand side (vectorised over members, "
+                 "one core, measured there, not here) ran 7.0 us: " + ", ".join(
+                     f"{kk} {t / 7.0e-6:.1f}x that" for kk, t in big.items()))
+    else:
+        t_c, td = ref
+        text += (f"; the C reference kernel (benchmarks/c_kernel_mmg.c, gcc -O3 -march=native "
+                 f"-ffast-math, glibc's vector libm; built and run here, in this run) "
+                 f"{1e6 * t_c:.1f} us per circle (tactical diameter {td:.4f} L): " + ", ".join(
+                     f"{kk} {t / t_c:.1f}x that" for kk, t in big.items()))
+    say(text + " (stretch target 3x).")
+    say()
+    if compiled:
+        (cw, cc), (lw, lc) = compile_times()
+        say(f"The compiled kernel's first call in a fresh process, less its second: compiling "
+            f"(empty numba cache) {cw:.1f} s wall, {cc:.1f} s CPU; loading the cache numba "
+            f"wrote then (`cache=True`), in a new process: {1e3 * lw:.0f} ms wall, "
+            f"{1e3 * lc:.0f} ms CPU.")
+        say()
 
 
 def main(argv=None):

@@ -201,7 +201,10 @@ def test_a_batch_of_ten_thousand_in_chunks(kvlcc2):
 # -- which path ----------------------------------------------------------------------------
 def test_the_kernel_setting_is_the_keyword_then_the_environment(monkeypatch):
     monkeypatch.delenv("PMMKIT_KERNEL", raising=False)
-    assert kernel_choice() == "auto"
+    assert kernel_choice() == "auto"  # simulate_batch's default
+    assert kernel_choice(default="numpy") == "numpy"  # the run functions'
+    monkeypatch.setenv("PMMKIT_KERNEL", "auto")
+    assert kernel_choice(default="numpy") == "auto"
     monkeypatch.setenv("PMMKIT_KERNEL", " NumPy ")
     assert kernel_choice() == "numpy"
     assert kernel_choice("numba") == "numba"
@@ -220,8 +223,15 @@ def _turning(B):
 def test_auto_takes_the_kernel_where_it_applies(kvlcc2, s175_linear, monkeypatch):
     monkeypatch.delenv("PMMKIT_KERNEL", raising=False)
     two = kvlcc2.prepare(np.full(2, kvlcc2.operation.U0))
+    assert compiled_path("auto", two, _turning(2))
+    assert not compiled_path(None, two, _turning(2))  # the run functions' default: numpy
+    monkeypatch.setenv("PMMKIT_KERNEL", "auto")
     assert compiled_path(None, two, _turning(2))
+    monkeypatch.delenv("PMMKIT_KERNEL")
     assert not compiled_path("numpy", two, _turning(2))
+    big = kvlcc2.prepare(np.full(integration.AUTO_MAX_MEMBERS + 1, kvlcc2.operation.U0))
+    assert not compiled_path("auto", big, _turning(integration.AUTO_MAX_MEMBERS + 1))
+    assert compiled_path("numba", big, _turning(integration.AUTO_MAX_MEMBERS + 1))
     one = kvlcc2.prepare(kvlcc2.operation.U0)
     assert not compiled_path("auto", one, _turning(1))  # a single run: the float path
     assert compiled_path("numba", one, _turning(1))
@@ -258,6 +268,27 @@ def test_wave_loads_and_course_keeping_stay_on_numpy(kvlcc2):
     with pytest.raises(InputError, match="cannot run course keeping"):
         simulate_batch(kvlcc2, "course-keeping", heading_order_deg=np.array([5.0, 10.0]),
                        kernel="numba")
+
+
+@needs_numba
+def test_simulate_batch_takes_the_kernel_and_the_run_functions_numpy(kvlcc2, monkeypatch):
+    monkeypatch.delenv("PMMKIT_KERNEL", raising=False)
+    used = []
+    real = integration._compiled_loop
+
+    def spy(*args, **kwargs):
+        used.append(args[1].batch_size)
+        return real(*args, **kwargs)
+    monkeypatch.setattr(integration, "_compiled_loop", spy)
+    rud = np.array([35.0, 20.0, 10.0])
+    a = simulate_batch(kvlcc2, "turning", rudder_deg=rud)
+    assert used == [3]
+    _, b = turning_circle(kvlcc2, rud, trajectory=False)  # numpy: the numbers of before
+    assert used == [3]
+    _, c = turning_circle(kvlcc2, rud, trajectory=False, kernel="numpy")
+    for k in c:
+        assert np.array_equal(b[k], c[k], equal_nan=True), k
+    same_indices(a, c)
 
 
 def test_numba_asked_for_without_numba_is_a_clear_error(kvlcc2, monkeypatch):

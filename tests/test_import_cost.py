@@ -28,8 +28,8 @@ print(json.dumps({{"status": status,
 """
 
 
-def _loaded(body: str) -> dict:
-    code = _CHILD.format(body=body, fitting=FITTING)
+def _loaded(body: str, modules=FITTING) -> dict:
+    code = _CHILD.format(body=body, fitting=modules)
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          cwd=ROOT, timeout=300)
     assert out.returncode == 0, out.stderr
@@ -51,6 +51,19 @@ def test_a_simulation_on_a_derivative_table_imports_no_fitting_code(tmp_path):
     got = _loaded(f"from pmmkit.cli import main\nstatus = main({argv!r})")
     assert got == {"status": 0, "loaded": []}
     assert (tmp_path / "sim" / "indices.json").is_file()
+
+
+@pytest.mark.slow  # a fresh interpreter
+def test_the_table_path_of_simulate_and_model_imports_no_numba(tmp_path):
+    """numba (the optional compiled batch kernel) only where a batch runs on it
+    (tests/test_compiled_kernel.py): not for ``import pmmkit``, the table path of
+    ``simulate`` (single runs) and ``model``."""
+    sim = ["simulate", str(TABLE), "--base", "s175", "--maneuver", "zigzag", "--no-plots",
+           "-q", "--out", str(tmp_path / "sim")]
+    model = ["model", str(TABLE), "--base", "s175", "--out", str(tmp_path / "m.json")]
+    got = _loaded(f"import pmmkit\nfrom pmmkit.cli import main\n"
+                  f"status = main({sim!r}) + main({model!r})", modules=("numba",))
+    assert got == {"status": 0, "loaded": []}
 
 
 @pytest.mark.slow  # a fresh interpreter

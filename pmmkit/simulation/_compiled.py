@@ -20,11 +20,11 @@ iteration runs as many rounds as the numpy one of the same members.
 Covered: MMG and Abkowitz models without heading-dependent forces, under the turning-circle,
 zig-zag (and :func:`~pmmkit.simulation.manoeuvres.standard_batch`) and pull-out controllers
 (a class that declares ``kernel_law`` itself). Anything else runs on numpy
-(:func:`pmmkit.simulation.integration.kernel_choice`).
+(:func:`pmmkit.simulation.integration.compiled_path`).
 
 This module imports numba: import it only where the compiled path runs. ``cache=True`` keeps
-the machine code in numba's cache (``__pycache__`` beside this file, or ``NUMBA_CACHE_DIR``
-when that is read-only; docs/simulation_speed.md).
+the machine code in numba's cache: ``__pycache__`` beside this file, numba's per-user cache
+where that is read-only, or ``NUMBA_CACHE_DIR`` (docs/simulation_speed.md).
 """
 
 from __future__ import annotations

@@ -519,7 +519,12 @@ def _step(engine: _Engine, ctrl: Controller, y0, t0: float, t1: float):
 
 #: Where an RK4 batch runs (the ``kernel`` keyword, or the environment's ``PMMKIT_KERNEL``):
 #: ``auto`` the compiled kernel where it applies and numba is installed, else numpy;
-#: ``numpy`` always numpy; ``numba`` the compiled kernel or an error saying why not.
+#: ``numpy`` always numpy; ``numba`` the compiled kernel or an error saying why not. Unset,
+#: :func:`~pmmkit.simulation.manoeuvres.simulate_batch` takes ``auto`` and the run functions
+#: (:func:`integrate`, ``turning_circle``, ``zigzag`` ...) ``numpy``: their batches are the
+#: few runs of a command or a report (IMO sides, a study's conditions), whose numbers stay
+#: those of numpy to the bit and which would not pay for loading numba (0.3 s, or compiling
+#: the kernel once, ~13 s).
 KERNELS = ("auto", "numpy", "numba")
 #: The largest batch "auto" gives the compiled kernel: its cost per member is ~1.3x numpy's
 #: at a thousand members (numpy's elementwise atan2, exp, sin run on SIMD lanes, the kernel's
@@ -528,8 +533,9 @@ KERNELS = ("auto", "numpy", "numba")
 AUTO_MAX_MEMBERS = 500
 
 
-def kernel_choice(kernel: str | None = None) -> str:
-    """The kernel setting: ``kernel``, else the environment's ``PMMKIT_KERNEL``, else "auto".
+def kernel_choice(kernel: str | None = None, default: str = "auto") -> str:
+    """The kernel setting: ``kernel``, else the environment's ``PMMKIT_KERNEL``, else
+    ``default``.
 
     Raises
     ------
@@ -537,7 +543,7 @@ def kernel_choice(kernel: str | None = None) -> str:
         A value not in :data:`KERNELS`.
     """
     text = os.environ.get("PMMKIT_KERNEL", "") if kernel is None else kernel
-    k = str(text).strip().lower() or "auto"
+    k = str(text).strip().lower() or default
     if k not in KERNELS:
         where = "PMMKIT_KERNEL" if kernel is None else "kernel"
         raise InputError(f"{where} must be one of {', '.join(KERNELS)}, got {text!r}")
@@ -576,7 +582,7 @@ def compiled_path(kernel: str | None, prep: Prepared, controller: Controller,
     Parameters
     ----------
     kernel : {"auto", "numpy", "numba"} or None
-        The setting (None: ``PMMKIT_KERNEL``, default "auto"; :func:`kernel_choice`).
+        The setting (None: ``PMMKIT_KERNEL``, else "numpy"; :func:`kernel_choice`).
     prep : Prepared
         The prepared model.
     controller : Controller
@@ -598,7 +604,7 @@ def compiled_path(kernel: str | None, prep: Prepared, controller: Controller,
         "numba" asked for where the kernel cannot run (numba absent, a model or controller
         it does not cover), saying why.
     """
-    k = kernel_choice(kernel)
+    k = kernel_choice(kernel, default="numpy")
     if k == "numpy":
         return False
     why = _why_not_compiled(prep, controller, method, recorder)
@@ -646,10 +652,10 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
         Keep every sample (default). False keeps the last sample only (``Trajectory.t`` of
         length 1), for batches whose indices a ``recorder`` takes.
     kernel : {"auto", "numpy", "numba"}, optional
-        Where an RK4 batch runs (default ``PMMKIT_KERNEL``, else "auto"):
-        :func:`compiled_path`. The compiled kernel (``pip install "pmmkit[fast]"``) gives
-        the numpy path's numbers to rounding (1e-12); it tells a ``recorder`` the samples
-        once per block of steps.
+        Where an RK4 batch runs (default ``PMMKIT_KERNEL``, else "numpy"; ``simulate_batch``
+        defaults to "auto"): :func:`compiled_path`. The compiled kernel (``pip install
+        "pmmkit[fast]"``) gives the numpy path's numbers to rounding (1e-12); it tells a
+        ``recorder`` the samples once per block of steps.
 
     Returns
     -------

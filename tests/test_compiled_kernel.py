@@ -148,6 +148,22 @@ def test_monte_carlo_members_are_those_of_the_numpy_path(name):
 
 
 @needs_numba
+@pytest.mark.parametrize("variant", ["carriage", "no_surge_balance"])
+def test_abkowitz_variants_are_those_of_the_numpy_path(variant):
+    """The carriage-speed prime system and a model without the balancing thrust."""
+    from pmmkit.models.abkowitz import AbkowitzModel
+    m = load_model("mariner")
+    model = AbkowitzModel(m.name, m.ship, m.operation, m.derivatives,
+                          m.rigid_body_in_derivatives, variant != "no_surge_balance",
+                          prime_speed="carriage" if variant == "carriage" else "total")
+    rud, side, heading = random_batch(6, 4)
+    a, b = both(lambda **kw: zigzag(model, np.minimum(rud, 20.0), heading, side, **kw)[1])
+    same_indices(a, b)
+    a, b = both(lambda **kw: turning_circle(model, rud, side, **kw)[1])
+    same_indices(a, b)
+
+
+@needs_numba
 def test_a_member_that_blows_up_is_flagged_and_explained_alike(kvlcc2):
     bad = kvlcc2.with_values(Nr=np.array([-0.049, 0.3, -0.049]), Yv=np.array([-0.315, 0.4, -0.3]))
     (ta, a), (tb, b) = both(lambda **kw: turning_circle(bad, 35.0, on_divergence="flag", **kw))

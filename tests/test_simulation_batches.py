@@ -123,8 +123,7 @@ def test_batch_engine_is_the_reference_engine(kvlcc2):
         state = rng.bit_generator.state
         a = ref.integrate_reference(mc, make(), t_max=t_max)
         rng.bit_generator.state = state
-        # the numpy engine (the compiled one: tests/test_compiled_kernel.py)
-        b = integrate(mc, make(), t_max=t_max, kernel="numpy")
+        b = integrate(mc, make(), t_max=t_max)
         for k in ("x", "y", "psi", "u", "v", "r", "delta"):
             assert rel(getattr(b, k), getattr(a, k)) <= 1e-12, k
 

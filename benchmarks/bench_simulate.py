@@ -8,10 +8,13 @@ run, and writes ``benchmarks/results_simulate.md``:
   shipmmg 0.0.11 on the same case when it is installed (its time at a converged tolerance and
   at its loose default; the ratio worded "N x faster" or "N x slower");
 * small batches: the CPU time of ``simulate_batch(kvlcc2 | mariner, "turning")`` at
-  B = 1, 10, 100, 1,000, 10,000 runs, per circle, and the fit t = a + b B (a: the fixed cost
-  of a call, targets a <= 5 ms, B = 10 <= 0.5 ms and B = 100 <= 0.15 ms per circle); with
+  B = 1, 10, 100, 300, 1,000, 10,000 runs, per circle, on the numpy path and (numba
+  installed) on the compiled kernel, and the fit t = a + b B of each (a: the fixed cost of a
+  call, targets a <= 5 ms, B = 10 <= 0.5 ms and B = 100 <= 0.15 ms per circle); with
   ``--baseline DIR`` the same figures of the pmmkit checkout DIR, measured in the same run by
-  child processes taken in turn (old, new, old, new ...), and the ratios;
+  child processes taken in turn (old, new, old, new ...), and the ratios; the 10,000 batch
+  against the C reference kernel ``c_kernel_mmg.c`` (built with gcc in the run, when gcc is
+  there); the compiled kernel's compile and cache-load times in fresh processes;
 * batch: turning circles per second and bytes per member for 1,000 and 10,000 runs with the
   indices only (``simulate_batch``, recorded while integrating; targets >= 10,000/s and
   <= 5 kB per member) and with every trajectory kept (``turning_circle`` on arrays);
@@ -188,29 +191,121 @@ def trim_effect():
     return rates
 
 
-SMALL_B = (1, 10, 100, 1000, 10000)
+SMALL_B = (1, 10, 100, 300, 1000, 10000)
 SMALL_SHIPS = ("kvlcc2", "mariner")
+
+
+def kernels_here():
+    """The kernels of the pmmkit on the path: ("numpy", "numba") where it has the compiled
+    path and numba is installed, ("numpy",) where it has not, (None,) for a tree before the
+    kernel setting (its one path is numpy's)."""
+    import importlib.util
+
+    import pmmkit.simulation as sim
+    if not hasattr(sim, "kernel_choice"):
+        return (None,)
+    return ("numpy", "numba") if importlib.util.find_spec("numba") else ("numpy",)
 
 
 def small_batch_times(ships=SMALL_SHIPS, sizes=SMALL_B, budget=2.0):
     """Least CPU time (s) of ``simulate_batch(ship, "turning", rudder_deg=35 x B)`` over repeats
-    (about ``budget`` s of runs per size, at least 3), per ship and batch size. CPU time: the
-    machine is shared, and a call waiting for a core is not slower code."""
+    (about ``budget`` s of runs per size, at least 3), per ship, batch size and kernel (key
+    "ship B kernel"; "numpy" for a tree without the setting). CPU time: the machine is shared,
+    and a call waiting for a core is not slower code."""
     out = {}
-    for ship in ships:
-        m = load_model(ship)
-        for B in sizes:
-            rud = np.full(B, 35.0)
-            c0 = time.process_time()
-            simulate_batch(m, "turning", rudder_deg=rud)  # warm-up, and the cost of one
-            one = time.process_time() - c0
-            best = one
-            for _ in range(max(3, min(25, int(budget / max(one, 1e-4))))):
+    for kernel in kernels_here():
+        extra = {} if kernel is None else {"kernel": kernel}
+        for ship in ships:
+            m = load_model(ship)
+            for B in sizes:
+                if B == 1 and kernel == "numba":
+                    continue  # a single run is on Python floats on every path
+                rud = np.full(B, 35.0)
                 c0 = time.process_time()
-                simulate_batch(m, "turning", rudder_deg=rud)
-                best = min(best, time.process_time() - c0)
-            out[f"{ship} {B}"] = best
+                simulate_batch(m, "turning", rudder_deg=rud, **extra)  # warm-up, cost of one
+                one = time.process_time() - c0
+                best = one
+                for _ in range(max(3, min(25, int(budget / max(one, 1e-4))))):
+                    c0 = time.process_time()
+                    simulate_batch(m, "turning", rudder_deg=rud, **extra)
+                    best = min(best, time.process_time() - c0)
+                out[f"{ship} {B} {kernel or 'numpy'}"] = best
     return out
+
+
+_COMPILE_CHILD = """
+import time, warnings, numpy as np
+warnings.simplefilter("ignore")
+from pmmkit.models import load_model
+from pmmkit.simulation.manoeuvres import simulate_batch
+m = load_model("kvlcc2")
+rud = np.full(10, 35.0)
+simulate_batch(m, "turning", rudder_deg=rud, kernel="numpy")  # imports, numpy warm
+c0, t0 = time.process_time(), time.perf_counter()
+simulate_batch(m, "turning", rudder_deg=rud, kernel="numba")
+first = (time.perf_counter() - t0, time.process_time() - c0)
+c0, t0 = time.process_time(), time.perf_counter()
+simulate_batch(m, "turning", rudder_deg=rud, kernel="numba")
+again = (time.perf_counter() - t0, time.process_time() - c0)
+print(first[0] - again[0], first[1] - again[1])
+"""
+
+
+def compile_times():
+    """The compiled kernel's first call in a fresh process, less a second call: with an
+    empty numba cache (compiling, ``cache=True`` then writes it) and again in a new process
+    with that cache (loading it). Returns ((wall, CPU) compiling, (wall, CPU) loading), s."""
+    import subprocess
+    import tempfile
+    out = []
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for _ in range(2):
+            text = subprocess.run([sys.executable, "-c", _COMPILE_CHILD], env=env, check=True,
+                                  capture_output=True, text=True).stdout
+            out.append(tuple(float(x) for x in text.split()[-2:]))
+    return out[0], out[1]
+
+
+C_KERNEL = Path(__file__).with_name("c_kernel_mmg.c")
+
+
+def c_kernel_time(m, B=10000):
+    """Least CPU time per circle (s) of the C reference kernel (``c_kernel_mmg.c``, built here
+    with gcc -O3 -march=native: the same MMG right-hand side and RK4, vectorised over members),
+    KVLCC2 35 deg turns to 540 deg, and its tactical diameter / L; None without gcc."""
+    import shutil
+    import subprocess
+    import tempfile
+    gcc = shutil.which("gcc")
+    if gcc is None or not C_KERNEL.exists():
+        return None
+    with tempfile.TemporaryDirectory() as tmp:
+        exe = str(Path(tmp) / "c_kernel")
+        subprocess.run([gcc, "-O3", "-march=native", "-ffast-math", "-fopenmp-simd", "-o", exe,
+                        str(C_KERNEL), "-lm"], check=True, capture_output=True)
+        args = c_kernel_args(m, B)
+        best, td = math.inf, math.nan
+        for _ in range(3):
+            text = subprocess.run([exe] + args, check=True, capture_output=True,
+                                  text=True).stdout.split()
+            best, td = min(best, float(text[0]) / B), float(text[1])
+    return best, td
+
+
+def c_kernel_args(m, B):
+    """The command line of the C kernel: batch size, L, U0, step, rudder rate, then the MMG
+    parameter products and hull coefficients as the model's prepared forces hold them."""
+    from pmmkit.simulation._compiled import MMG_KEYS, _model_tables
+    U0 = m.operation.U0
+    prep = m.prepare(np.full(2, U0))
+    W, ix, _ = _model_tables(prep, 2)
+    hull = m.hull
+    names = ("Xvv", "Xvr", "Xrr", "Xvvvv", "Yv", "Yr", "Yvvv", "Yvvr", "Yvrr", "Yrrr", "Nv",
+             "Nr", "Nvvv", "Nvvr", "Nvrr", "Nrrr")
+    vals = ([B, m.ship.L, U0, DEFAULT_STEP_PRIME * m.ship.L / U0, m.operation.rudder_rate]
+            + list(W[0, :len(MMG_KEYS) + 5]) + [float(hull.value(n)) for n in names])
+    return [repr(float(v)) if not isinstance(v, int) else str(v) for v in vals]
 
 
 def small_batch_rounds(baseline, rounds=3):
@@ -234,20 +329,22 @@ def small_batch_rounds(baseline, rounds=3):
     return best
 
 
-def fixed_cost_fit(times, ship, sizes=(10, 100, 1000)):
+def fixed_cost_fit(times, ship, kernel="numpy", sizes=(10, 100, 1000)):
     """(a, b) of t = a + b B by least squares over the batch sizes of one chunk (a: s per
-    call, b: s per circle)."""
+    call, b: s per circle), of one kernel's times."""
     B = np.array(sizes, dtype=float)
-    t = np.array([times[f"{ship} {int(b)}"] for b in sizes])
+    t = np.array([times[f"{ship} {int(b)} {kernel}"] for b in sizes])
     b, a = np.polyfit(B, t, 1)
     return a, b
 
 
 def small_batch_section(say, baseline, rounds):
-    """The small-batch section of the results (module docstring)."""
+    """The small-batch section of the results (module docstring), both kernels of this tree
+    and the baseline's one."""
     best = small_batch_rounds(baseline, rounds)
     new = best["new"]
     old = best.get("old")
+    compiled = any(k.endswith(" numba") for k in new)
     if old:
         import subprocess
         try:  # the baseline named by its commit, not by where it was checked out
@@ -256,60 +353,101 @@ def small_batch_section(say, baseline, rounds):
             baseline = f"{rev} (a clean checkout)"
         except (OSError, subprocess.CalledProcessError):
             pass
-    say("## Small batches: the fixed cost of a call")
+    say("## Small batches: the fixed cost of a call, numpy and compiled")
     say()
-    say("`simulate_batch(model, 'turning', rudder_deg=np.full(B, 35.0))`, indices only, least "
-        f"CPU time over repeats in each of {rounds} rounds of child processes"
+    say("`simulate_batch(model, 'turning', rudder_deg=np.full(B, 35.0), kernel=...)`, indices "
+        f"only, least CPU time over repeats in each of {rounds} rounds of child processes"
         + (f", the baseline `{baseline}` and this tree taken in turn (old, new, old, new ...)"
-           if old else "") + ". B = 1 runs on Python floats; B = 10,000 is two chunks of "
-        "5,000. The machine was shared with other benchmarks and test runs: CPU time, not "
-        "wall time, and least of the repeats.")
+           if old else "") + ". `numpy` is the array path (the baseline's only one), "
+        "`numba` the compiled kernel (pmmkit.simulation._compiled); `auto` takes the compiled "
+        "kernel for 2 to 500 members. B = 1 runs on Python floats on every path; B = 10,000 "
+        "is two chunks. The machine was shared with other benchmarks and test runs: CPU time, "
+        "not wall time, and least of the repeats.")
     say()
-    head = "| model | B | ms per call | ms per circle |"
-    rule = "|---|---|---|---|"
+    head = "| model | B | numpy ms per circle |"
+    rule = "|---|---|---|"
+    if compiled:
+        head += " numba ms per circle | numpy / numba |"
+        rule += "---|---|"
     if old:
-        head += " baseline ms per circle | baseline / this |"
+        head += " baseline ms per circle | baseline / this (auto) |"
         rule += "---|---|"
     say(head)
     say(rule)
     for ship in SMALL_SHIPS:
         for B in SMALL_B:
             k = f"{ship} {B}"
-            row = f"| {ship} | {B:,} | {1e3 * new[k]:.2f} | {1e3 * new[k] / B:.4f} |"
+            tn = new[k + " numpy"]
+            row = f"| {ship} | {B:,} | {1e3 * tn / B:.4f} |"
+            auto = tn
+            if compiled:
+                tc = new.get(k + " numba")
+                if tc is None:
+                    row += " (floats) | |"
+                else:
+                    row += f" {1e3 * tc / B:.4f} | {tn / tc:.2f}x |"
+                    if 2 <= B <= 500:
+                        auto = tc
             if old:
-                row += f" {1e3 * old[k] / B:.4f} | {old[k] / new[k]:.2f}x |"
+                to = old[k + " numpy"]
+                row += f" {1e3 * to / B:.4f} | {to / auto:.2f}x |"
             say(row)
     say()
     say("Fit t = a + b B over B = 10, 100, 1,000 (one chunk each): a is the fixed cost of a "
-        "call (the per-call overhead of ~590 right-hand sides of a KVLCC2 circle, ~800 of a "
+        "call (the per-call overhead of ~560 right-hand sides of a KVLCC2 circle, ~800 of a "
         "Mariner one), b the cost of one more circle.")
     say()
-    say("| model | a (fixed, ms) | b (us per circle) |" + (" baseline a | baseline b | a: "
-                                                            "baseline / this |" if old else ""))
-    say("|---|---|---|" + ("---|---|---|" if old else ""))
+    kernels = ("numpy", "numba") if compiled else ("numpy",)
+    say("| model | kernel | a (fixed, ms) | b (us per circle) |" + (" baseline a | baseline b |"
+                                                                    if old else ""))
+    say("|---|---|---|---|" + ("---|---|" if old else ""))
     fits = {}
     for ship in SMALL_SHIPS:
-        a, b = fixed_cost_fit(new, ship)
-        fits[ship] = (a, b)
-        row = f"| {ship} | {1e3 * a:.1f} | {1e6 * b:.1f} |"
-        if old:
-            ao, bo = fixed_cost_fit(old, ship)
-            row += f" {1e3 * ao:.1f} | {1e6 * bo:.1f} | {ao / a:.2f}x |"
-        say(row)
+        for kernel in kernels:
+            a, b = fixed_cost_fit(new, ship, kernel)
+            fits[ship, kernel] = (a, b)
+            row = f"| {ship} | {kernel} | {1e3 * a:.1f} | {1e6 * b:.1f} |"
+            if old:
+                ao, bo = fixed_cost_fit(old, ship)
+                row += f" {1e3 * ao:.1f} | {1e6 * bo:.1f} |"
+            say(row)
     say()
     k = "kvlcc2"
-    a, _ = fits[k]
+    kern = "numba" if compiled else "numpy"
+    a, _ = fits[k, kern]
+
     def met(ok):
         return "met" if ok else "not met"
-    c10, c100 = new[k + " 10"] / 10, new[k + " 100"] / 100
-    say(f"Targets (KVLCC2): fixed cost <= 5 ms: {1e3 * a:.1f} ms ({met(a <= 5e-3)}); "
-        f"B = 10 <= 0.5 ms per circle: {1e3 * c10:.2f} ms ({met(c10 <= 5e-4)}); "
-        f"B = 100 <= 0.15 ms per circle: {1e3 * c100:.3f} ms ({met(c100 <= 1.5e-4)}). "
-        "The big batch: "
-        f"{1e6 * new[k + ' 10000'] / 10000:.1f} us per circle; the issue's C kernel of the same "
-        "right-hand side (vectorised over members, one core, measured there, not here) ran "
-        f"7.0 us: {new[k + ' 10000'] / 10000 / 7.0e-6:.1f}x that (stretch target 3x).")
+    c10, c100 = new[f"{k} 10 {kern}"] / 10, new[f"{k} 100 {kern}"] / 100
+    big = {kk: new[f"{k} 10000 {kk}"] / 10000 for kk in kernels}
+    say(f"Targets (KVLCC2, the path `auto` takes there: {kern}): fixed cost <= 5 ms: "
+        f"{1e3 * a:.1f} ms ({met(a <= 5e-3)}); B = 10 <= 0.5 ms per circle: {1e3 * c10:.2f} ms "
+        f"({met(c10 <= 5e-4)}); B = 100 <= 0.15 ms per circle: {1e3 * c100:.3f} ms "
+        f"({met(c100 <= 1.5e-4)}).")
     say()
+    m = load_model(k)
+    ref = c_kernel_time(m)
+    text = "The big batch (10,000): " + ", ".join(
+        f"{kk} {1e6 * t:.1f} us per circle" for kk, t in big.items())
+    if ref is None:
+        text += ("; the issue's C kernel of the same right-hand side (vectorised over members, "
+                 "one core, measured there, not here) ran 7.0 us: " + ", ".join(
+                     f"{kk} {t / 7.0e-6:.1f}x that" for kk, t in big.items()))
+    else:
+        t_c, td = ref
+        text += (f"; the C reference kernel (benchmarks/c_kernel_mmg.c, gcc -O3 -march=native "
+                 f"-ffast-math, glibc's vector libm; built and run here, in this run) "
+                 f"{1e6 * t_c:.1f} us per circle (tactical diameter {td:.4f} L): " + ", ".join(
+                     f"{kk} {t / t_c:.1f}x that" for kk, t in big.items()))
+    say(text + " (stretch target 3x).")
+    say()
+    if compiled:
+        (cw, cc), (lw, lc) = compile_times()
+        say(f"The compiled kernel's first call in a fresh process, less its second: compiling "
+            f"(empty numba cache) {cw:.1f} s wall, {cc:.1f} s CPU; loading the cache numba "
+            f"wrote then (`cache=True`), in a new process: {1e3 * lw:.0f} ms wall, "
+            f"{1e3 * lc:.0f} ms CPU.")
+        say()
 
 
 def main(argv=None):

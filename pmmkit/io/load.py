@@ -10,7 +10,7 @@ from pmmkit.io import delimited, dualsphysics, openfoam, starccm
 from pmmkit.io.detect import ALIASES, LAYOUTS, detect_from_bytes, detect_from_names
 from pmmkit.io.parts import sum_parts
 from pmmkit.io.spec import normalise_channels
-from pmmkit.io.text import read_bytes
+from pmmkit.io.text import read_mapped
 from pmmkit.io.workbook import SheetTable, is_workbook
 from pmmkit.kinds import FORCE_PARTS, FRAMES
 from pmmkit.record import ForceRecord
@@ -119,7 +119,8 @@ def load_record(path, *, layout: str | None = None, channels=None, delimiter: st
         record = openfoam.load(p, **kw, layout=None if lay in (None, "openfoam") else lay,
                                coefficients=coefficients, rho=rho)
     else:
-        buf = read_bytes(p)
+        # mapped, not copied (the parser reads it in place); unmapped when the table goes
+        buf = read_mapped(p)
         table = None
         if lay is None:
             lay, table = detect_from_bytes(p, buf, delimiter=delimiter, decimal=decimal)

@@ -15,18 +15,22 @@ times overlap).
 from __future__ import annotations
 
 import csv
+import mmap
+import os
 import re
+import stat
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from pmmkit import limits
 from pmmkit.errors import InputError
-from pmmkit.limits import read_input_bytes, refuse_workbook
+from pmmkit.limits import check_file_size, read_input_bytes, refuse_workbook
 
-__all__ = ["read_bytes", "TextTable", "split_header", "sniff_delimiter", "NULL_VALUES",
-           "line_classes"]
+__all__ = ["read_bytes", "read_mapped", "TextTable", "split_header", "sniff_delimiter",
+           "NULL_VALUES", "line_classes"]
 
 NULL_VALUES = ["", "nan", "NaN", "NAN", "-nan", "-NaN", "NA", "N/A", "n/a", "null", "NULL",
                "None"]
@@ -48,11 +52,56 @@ def read_bytes(path: str | Path) -> bytes:
     return data
 
 
+def read_mapped(path: str | Path) -> bytes | mmap.mmap:
+    """The bytes of a file as :func:`read_bytes` gives them, memory-mapped read-only where it can.
+
+    A record of 1e6 samples is a file of ~60 MB: reading it copies it into a new buffer (every
+    page of it faulted in and written) before the parse can start, ~30 % of the load. Mapped,
+    the parser's threads read the page cache in place. The map is released when the last
+    reference to it goes (a loaded record keeps none: :meth:`TextTable.lines_later`).
+
+    Files the map cannot stand for (empty, not a regular file, too large, a UTF-8 byte-order
+    mark or classic Mac line ends, which :func:`read_bytes` rewrites) and every error are
+    left to :func:`read_bytes`, so the bytes and the messages are the same.
+
+    Notes
+    -----
+    A file truncated by another program while it is mapped makes reading the lost pages fail
+    with SIGBUS (a read takes a snapshot). Records are written before they are analysed; a
+    solver appending to its output is harmless (the map ends where the file ended).
+    """
+    try:
+        # opened as read_input_bytes opens: without blocking (a pipe does not wait for a writer)
+        fd = limits._open_nonblocking(os.fspath(path))
+    except (OSError, TypeError, ValueError):
+        return read_bytes(path)  # (its message for a missing or unreadable file)
+    try:
+        st = os.fstat(fd)
+        if not stat.S_ISREG(st.st_mode) or st.st_size == 0:
+            return read_bytes(path)
+        check_file_size(st.st_size, os.fspath(path))
+        mm = mmap.mmap(fd, st.st_size, access=mmap.ACCESS_READ)
+    except OSError:
+        return read_bytes(path)
+    finally:
+        os.close(fd)
+    if mm[:3] == b"\xef\xbb\xbf" or mm.find(b"\n") < 0:
+        mm.close()
+        return read_bytes(path)  # rewritten bytes: a byte-order mark, CR-only line ends
+    try:
+        check_text(mm, path)
+    except InputError:
+        mm.close()
+        raise
+    return mm
+
+
 def check_text(data: bytes, path) -> None:
     """Refuse bytes that are not 8-bit text: UTF-16/UTF-32 (named, with what to do), a workbook
     (named: records and summary tables read them, :mod:`pmmkit.io.workbook`; where text is
     needed, save the sheet as CSV) or binary data (NUL bytes, which no text table holds)."""
-    refuse_workbook(data, path)
+    # (a slice: ``data`` may be a memory map, which has no startswith)
+    refuse_workbook(data if isinstance(data, bytes) else data[:1 << 20], path)
     head = data[:4096]
     enc = None
     if head.startswith((b"\xff\xfe\x00\x00", b"\x00\x00\xfe\xff")):
@@ -69,7 +118,7 @@ def check_text(data: bytes, path) -> None:
                          "save it as UTF-8 (e.g. 'iconv -f UTF-16 -t UTF-8')", file=path)
     at = data.find(b"\0")
     if at >= 0:
-        line = data.count(b"\n", 0, at) + 1
+        line = int(np.count_nonzero(np.frombuffer(data, np.uint8, count=at) == 10)) + 1
         raise InputError(f"binary data, not a text table: a NUL byte at byte {at} (expected "
                          "text: a header row and rows of numbers)", file=path, line=line)
 
@@ -312,7 +361,8 @@ class TextTable:
             if len(meaningful) == 4:
                 break
         if not meaningful:
-            raise InputError("file is empty (no header and no data rows)" if not buf.strip()
+            raise InputError("file is empty (no header and no data rows)"
+                             if not bytes(buf).strip()
                              else "file has only comment lines, no header or data", file=file)
         header_line, header_off, header_text = meaningful[0]
         if forced_ws:

@@ -255,7 +255,8 @@ def clean_segment(seg: Segment) -> tuple[Segment, int, int]:
         chans = dict(seg.channels)
     work = Segment(seg.file, t, chans, seg.lines, seg.start, seg.label, rows)
     dup = 0
-    if t.size > 1:
+    # strictly increasing times (the usual record): one comparison, no differences formed
+    if t.size > 1 and not bool(np.all(t[1:] > t[:-1])):
         d = np.diff(t)
         back = np.flatnonzero(d < 0)
         if back.size:

@@ -56,9 +56,10 @@ def read_mapped(path: str | Path) -> bytes | mmap.mmap:
     """The bytes of a file as :func:`read_bytes` gives them, memory-mapped read-only where it can.
 
     A record of 1e6 samples is a file of ~60 MB: reading it copies it into a new buffer (every
-    page of it faulted in and written) before the parse can start, ~30 % of the load. Mapped,
-    the parser's threads read the page cache in place. The map is released when the last
-    reference to it goes (a loaded record keeps none: :meth:`TextTable.lines_later`).
+    page of it faulted in and written) on one core before the parse can start, a quarter of
+    the load. Mapped, the parser's threads read the page cache in place. The map is released
+    when the last reference to it goes (a loaded record keeps none:
+    :meth:`TextTable.lines_later`).
 
     Files the map cannot stand for (empty, not a regular file, too large, a UTF-8 byte-order
     mark or classic Mac line ends, which :func:`read_bytes` rewrites) and every error are

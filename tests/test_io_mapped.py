@@ -5,6 +5,7 @@ text variant the loader accepts, the same messages, and no mapping left once a r
 
 from __future__ import annotations
 
+import mmap
 import os
 from pathlib import Path
 
@@ -131,3 +132,15 @@ def test_a_loaded_record_keeps_no_mapping_of_its_file(tmp_path):
     assert os.fspath(f.resolve()) not in maps
     # a message that names a line reads the file again
     assert rec.provenance.line_at(0.2) == 4
+
+
+def test_a_plain_text_file_is_mapped_not_copied(tmp_path):
+    f = tmp_path / "run.csv"
+    f.write_bytes(VARIANTS["comma"])
+    got = read_mapped(f)
+    assert isinstance(got, mmap.mmap)
+    assert got[:] == read_bytes(f)
+    # what read_bytes rewrites is read by it
+    for name in ("bom", "cr_only"):
+        f.write_bytes(VARIANTS[name])
+        assert isinstance(read_mapped(f), bytes)

@@ -29,6 +29,13 @@ and reports its least wall and CPU time; the per-round ratios new / old are repo
 A whitespace table and an OpenFOAM force.dat/moment.dat pair of the same samples are timed too
 (pmmkit only; the pyarrow engine of pandas reads neither as written).
 
+``--campaign TOML`` times instead the issue's own files: a campaign written by
+``benchmarks/bench_analyze.py`` (e.g. ``--runs 10 --samples 1000000``; its csv/campaign.toml),
+every run's ``Run.load()`` against pandas on the run's file, all runs in a row, the two in turn
+for ``--rounds`` rounds (ratios as above). With ``--ab`` each tree does that in ``--ab-rounds``
+fresh interpreters, the trees in turn; the median over its interpreters of each one's median
+ratio is reported per tree.
+
 Results go to the terminal and, with ``--results``, are appended to that file (markdown).
 """
 
@@ -190,6 +197,68 @@ def ab(files, old_tree: str, rounds: int) -> dict:
             "ratio_cpu": float(np.median(nc / oc))}
 
 
+def campaign_rounds(toml: str, rounds: int) -> dict:
+    """Every run of a campaign loaded (kept) against pandas on the runs' files, in turn."""
+    from pmmkit.campaign import load_campaign
+
+    files = [r.file for r in load_campaign(toml).runs]
+
+    def pandas_all(_):
+        return [pandas_load(p) for p in files]
+
+    def pmmkit_all(_):
+        return [r.load() for r in load_campaign(toml).runs]
+
+    pandas_all(None), pmmkit_all(None)  # warm
+    w = {"pandas": [], "pmmkit": []}
+    c = {"pandas": [], "pmmkit": []}
+    for _ in range(rounds):
+        for name, fn in (("pandas", pandas_all), ("pmmkit", pmmkit_all)):
+            tw, tc = timed(fn, [None])
+            w[name].append(tw)
+            c[name].append(tc)
+    pw, mw, pc, mc = (np.array(x) for x in (w["pandas"], w["pmmkit"], c["pandas"], c["pmmkit"]))
+    return {"runs": len(files), "mb": sum(p.stat().st_size for p in files) / 1e6,
+            "pandas_wall": pw.min(), "pmmkit_wall": mw.min(), "pandas_cpu": pc.min(),
+            "pmmkit_cpu": mc.min(), "ratio_wall": float(np.median(mw / pw)),
+            "ratio_cpu": float(np.median(mc / pc))}
+
+
+def campaign_report(args) -> list[str]:
+    """The --campaign table: this tree in-process, and with --ab each tree in children."""
+    rows = []
+    trees = {"this tree": str(ROOT)}
+    if args.ab:
+        trees = {f"{_commit(args.ab)} (old)": str(Path(args.ab).resolve()),
+                 f"{_commit(str(ROOT))} (this tree)": str(ROOT)}
+    got: dict[str, list] = {k: [] for k in trees}
+    for _ in range(args.ab_rounds if args.ab else 1):
+        for name, tree in trees.items():
+            env = dict(os.environ, PYTHONPATH=tree)
+            out = subprocess.run([sys.executable, str(Path(__file__).resolve()), "--_campaign",
+                                  str(args.campaign), str(args.rounds), tree],
+                                 capture_output=True, text=True, env=env, check=True,
+                                 cwd=Path(args.campaign).parent)
+            got[name].append(json.loads(out.stdout.strip().splitlines()[-1]))
+            print(name, got[name][-1], flush=True)
+    for name, res in got.items():
+        med = {k: float(np.median([r[k] for r in res])) for k in res[0]}
+        rows.append(f"| {name} | {len(res)} | {res[0]['runs']} | {res[0]['mb']:.0f} | "
+                    f"{med['pandas_wall']:.2f} | {med['pmmkit_wall']:.2f} | "
+                    f"**{med['ratio_wall']:.2f}** ({min(r['ratio_wall'] for r in res):.2f}-"
+                    f"{max(r['ratio_wall'] for r in res):.2f}) | {med['pandas_cpu']:.2f} | "
+                    f"{med['pmmkit_cpu']:.2f} | **{med['ratio_cpu']:.2f}** "
+                    f"({min(r['ratio_cpu'] for r in res):.2f}-"
+                    f"{max(r['ratio_cpu'] for r in res):.2f}) |")
+    return [f"Campaign `{args.campaign}`: every run's load against pandas on its file, all runs "
+            f"in a row, {args.rounds} rounds in turn per interpreter; per tree the median over "
+            "its interpreters (the range of their median ratios in brackets); times in s for "
+            "all runs, the least of the rounds:", "",
+            "| tree | interpreters | runs | files MB | pandas wall | pmmkit wall | wall ratio | "
+            "pandas CPU | pmmkit CPU | CPU ratio |",
+            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"] + rows
+
+
 def machine() -> str:
     import pandas as pd
     import pyarrow as pa
@@ -215,8 +284,29 @@ def main(argv=None) -> int:
     ap.add_argument("--rounds", type=int, default=9)
     ap.add_argument("--ab", metavar="OLD_TREE", help="checkout to time the loads against")
     ap.add_argument("--ab-rounds", type=int, default=5)
+    ap.add_argument("--campaign", type=Path,
+                    help="a bench_analyze.py campaign.toml (csv) to time instead of --rows")
     ap.add_argument("--results", type=Path, help="markdown file to append the results to")
+    ap.add_argument("--_campaign", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args._campaign:
+        toml, rounds, tree = args._campaign
+        import pmmkit
+
+        if not pmmkit.__file__.startswith(tree):
+            raise RuntimeError(f"imported {pmmkit.__file__}, not {tree}")
+        print(json.dumps(campaign_rounds(toml, int(rounds))))
+        return 0
+    if args.campaign:
+        text = "\n".join([f"Machine: {machine()} (at the start)", ""] + campaign_report(args)
+                         + ["", "Load average at the end: "
+                            + " / ".join(f"{x:.2f}" for x in os.getloadavg())]) + "\n"
+        print(text)
+        if args.results:
+            stamp = _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M UTC")
+            with open(args.results, "a") as f:
+                f.write(f"\n### The issue's campaign files ({stamp})\n\n" + text)
+        return 0
 
     lines = [f"Machine: {machine()} (at the start)", "",
              f"{args.files} CSV files per timing, loaded in a row and kept; {args.rounds} "

@@ -129,8 +129,10 @@ class ForceRecord:
         object.__setattr__(self, "channels", chans)
         if t.size and not np.all(np.isfinite(t)):
             raise InputError("time has non-finite values", file=where)
-        if t.size > 1:
-            bad = np.flatnonzero(np.diff(t) <= 0)
+        # (compared, not differenced: no new array of the record's length; t is finite here,
+        # so t[i + 1] <= t[i] exactly when t[i + 1] - t[i] <= 0)
+        if t.size > 1 and not bool(np.all(t[1:] > t[:-1])):
+            bad = np.flatnonzero(t[1:] <= t[:-1])
             if bad.size:
                 i = int(bad[0])
                 raise InputError(f"time is not strictly increasing at sample {i + 1}: "

@@ -15,7 +15,7 @@ import pytest
 import pmmkit.io.load as load_module
 from pmmkit.errors import InputError
 from pmmkit.io import load_record
-from pmmkit.io.text import read_bytes, read_mapped
+from pmmkit.io.text import TextTable, read_bytes, read_mapped
 
 IO = Path(__file__).resolve().parent / "data" / "io"
 
@@ -39,6 +39,10 @@ VARIANTS = {
     "restart": b"time,Fx\ns,N\n0,1\n1,2\n2,3\ntime,Fx\ns,N\n1.5,20\n2.5,30\n",
     "blank_lines_of_blanks": b"time,Fx\n0,1\n   \n0.1,2\n",
     "latin1_unit": b"time,psi\ns,\xb0\n0,1\n0.1,2\n",
+    "commented_rows": b"time,Fx,Fy\n0,1,2\n#0.05,9,9\n  # 0.06,9,9\n0.1,1.5,2.5\n",
+    "commented_rows_first_column_unmapped": b"idx,time,Fx\n0,0,1\n#1,0.1,2\n2,0.2,3\n",
+    "hash_in_a_quoted_cell": b'time,Fx,note\n0,1,"#1"\n0.1,2,"a # b"\n',
+    "commented_rows_whitespace": b"t X Y\n0 1.5 2\n# 0.05 9 9\n0.1 1.75 2.5\n",
     # errors
     "backwards": b"# c\ntime,Fx\n0,1\n0.5,2\n# d\n0.4,3\n",
     "not_a_number": b"time,Fx,Fy\ns,N,N\n0,1,2\n0.1,1.1,oops\n",
@@ -144,3 +148,28 @@ def test_a_plain_text_file_is_mapped_not_copied(tmp_path):
     for name in ("bom", "cr_only"):
         f.write_bytes(VARIANTS[name])
         assert isinstance(read_mapped(f), bytes)
+
+
+def _parsed(table: TextTable, cols):
+    try:
+        got = table.parse(cols)
+    except InputError as exc:
+        return ("error", str(exc), exc.line, exc.column)
+    return ("columns", {c: v.tobytes() for c, v in got.items()})
+
+
+@pytest.mark.parametrize("name", sorted(VARIANTS))
+def test_the_parse_without_the_comment_search_reads_what_the_search_reads(tmp_path, name):
+    # TextTable.parse skips its search for '#' when the first column is parsed (a comment line
+    # would fail that parse); the reference searches first, as before
+    f = tmp_path / f"{name}.csv"
+    f.write_bytes(VARIANTS[name])
+    try:
+        names = TextTable.from_file(f).names
+    except InputError:
+        return  # (refused before any parse)
+    for cols in (names, names[1:], names[:1]):
+        if cols:
+            a, b = TextTable.from_file(f), TextTable.from_file(f)
+            b._comment_at = b._buf.find(b"#", b._body_offset)
+            assert _parsed(a, cols) == _parsed(b, cols), cols

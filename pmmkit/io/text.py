@@ -625,6 +625,13 @@ class TextTable:
                                       **extra)
             return body, po, co
 
+        # A comment line cannot pass a parse that makes the first field of every line a number
+        # ('#...' is no number and no missing-value word): with the first column among those
+        # parsed, the file is searched for '#' (a pass over all of it) only after a failure,
+        # and then parsed as before.
+        unsearched = self._comment_at is None and self._body is None and self.names[0] in cols
+        if unsearched:
+            self._comment_at = -1
         attempt = 0
         while True:
             body, po, co = options()
@@ -633,6 +640,10 @@ class TextTable:
                                      read_options=ro, parse_options=po, convert_options=co)
                 break
             except (pa.ArrowInvalid, pa.ArrowTypeError) as exc:
+                if unsearched:  # look for comment lines, then as if none had been skipped
+                    unsearched = False
+                    self._comment_at, self._body = None, None
+                    continue
                 if not self._all_nulls:  # a missing-value word (NA, null, ...): read again
                     self._all_nulls = True
                     continue

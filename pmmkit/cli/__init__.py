@@ -145,7 +145,12 @@ _format_default = warnings.formatwarning
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the CLI; returns the exit status (0 ok, 2 user error, :data:`EXIT_BUG` a bug)."""
+    """Run the CLI; returns the exit status (0 ok, 2 user error, :data:`EXIT_BUG` a bug).
+
+    ``argv`` None (the ``pmmkit`` program, ``python -m pmmkit``): the arguments of the process,
+    whose C allocator is then tuned (:mod:`pmmkit.cli._malloc`); a list (a call from Python):
+    those arguments, and the caller's allocator is left alone.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -160,6 +165,10 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_USAGE
     from pmmkit import _provenance
 
+    if argv is None:  # the program itself (not a call from Python): it owns its allocator
+        from pmmkit.cli._malloc import tune_allocator
+
+        tune_allocator()
     _provenance.set_command(sys.argv[1:] if argv is None else argv)
     _progress._LEVEL[0] = _progress.output_level(args)
     _shown.clear()

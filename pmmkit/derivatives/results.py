@@ -34,11 +34,12 @@ def t_interval(value: float, se: float, dof: float, alpha: float = 0.05) -> tupl
     """Two-sided (1 - alpha) t-interval value -/+ t(1 - alpha/2, dof) se."""
     if not (math.isfinite(se) and math.isfinite(value)):
         return (math.nan, math.nan)
-    # deferred: scipy.stats costs ~0.3 s to import; a table read for a model needs no interval
-    from scipy import stats
+    # (scipy.stats, ~0.3 s to import, is loaded by the first interval: a table read for a
+    # model needs none)
+    from pmmkit.fitting._quantiles import norm_ppf, t_ppf
 
-    q = stats.t.ppf(1.0 - alpha / 2.0, max(dof, 1.0)) if math.isfinite(dof) else \
-        stats.norm.ppf(1.0 - alpha / 2.0)
+    q = t_ppf(1.0 - alpha / 2.0, max(dof, 1.0)) if math.isfinite(dof) else \
+        norm_ppf(1.0 - alpha / 2.0)
     return (value - q * se, value + q * se)
 
 

@@ -61,6 +61,7 @@ import numpy as np
 import pandas as pd
 from scipy import stats
 
+from pmmkit.fitting._quantiles import f_ppf, norm_ppf
 from pmmkit.fitting._rows import cross_rows, dot, gram_rows, matmul_cols, slice_grams_t
 from pmmkit.errors import InputError
 
@@ -97,7 +98,7 @@ def residuals_white(lag1: float, den: float, n: int) -> bool:
     """
     if not (n >= 2 and den > 0):
         return False
-    return bool(lag1 / den <= stats.norm.ppf(1.0 - WHITE_ALPHA) / math.sqrt(n))
+    return bool(lag1 / den <= norm_ppf(1.0 - WHITE_ALPHA) / math.sqrt(n))
 
 
 class CoefficientEstimate:
@@ -164,7 +165,7 @@ class CoefficientEstimate:
         else:
             cyc = self.cycle_params.std(axis=0, ddof=1) / math.sqrt(self.cycle_params.shape[0])
         if self.white and self.n_cycles >= 2:
-            crit = float(stats.f.ppf(1.0 - WHITE_ALPHA, self.dof_cycle, max(self.dof_hac, 1.0)))
+            crit = f_ppf(1.0 - WHITE_ALPHA, self.dof_cycle, max(self.dof_hac, 1.0))
             use_cycle = np.isfinite(cyc) & ~(cyc ** 2 <= crit * hac ** 2)
         else:  # (a HAC SE that is not finite gives way to a finite per-cycle one)
             use_cycle = np.isfinite(cyc) & ~(cyc <= hac)

@@ -213,7 +213,8 @@ def _carriage_design(kind: str, channel: str, s: dict, cache: dict | None = None
             c[key] = make()
         return c[key]
 
-    one = get("one", lambda: np.ones_like(s["v"]))
+    # (a read-only view of one number: the constant column costs no pass over memory)
+    one = get("one", lambda: np.broadcast_to(np.ones(1, dtype=float), np.shape(s["v"])))
     F = channel
     if kind == "pure_sway":
         v = s["v"]
@@ -589,7 +590,8 @@ class _TimeDomainFit:
                 rows[p + i] = self.Fprime[ch]
             tds = fit_rows(prep.t, rows, p, names + self.wave_names, window=prep.window,
                            cycle_edges=prep.edges, channels=chs, weights=self.weights,
-                           what=f"{self.pre}: time-domain fit of {' and '.join(chs)}{what}")
+                           what=f"{self.pre}: time-domain fit of {' and '.join(chs)}{what}",
+                           overwrite_channels=True)
             for ch, fit in zip(chs, tds):
                 if ch != chs[0]:
                     fit = _renamed(fit, chs[0], ch)

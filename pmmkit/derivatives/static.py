@@ -113,7 +113,8 @@ def analyse_static_run(prep: PreparedRun) -> RunResult:
     np.divide(prep.Y, prep.q, out=rows[p + 1])
     np.divide(prep.N, prep.q * prep.L, out=rows[p + 2])
     fits = fit_rows(prep.t, rows, p, names, window=prep.window, cycle_edges=prep.edges,
-                    channels=("X", "Y", "N"), what=f"{pre}: run mean")
+                    channels=("X", "Y", "N"), what=f"{pre}: run mean",
+                    overwrite_channels=True)
     fits = {f.channel: f for f in fits}
     m = prep.motion
     states = {"v": float(np.mean(m.v)) / prep.U, "r": float(np.mean(m.r)) * prep.L / prep.U,

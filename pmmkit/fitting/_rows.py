@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["dot", "gram_rows", "cross_rows", "slice_grams", "slice_grams_t", "matmul_rows",
-           "matmul_cols", "cols_dot"]
+           "matmul_cols", "add_matmul_cols", "cols_dot"]
 
 _MNK = 250_000
 # OpenBLAS runs gemv (matrix times vector) on one thread below m n = 2304 * 4 elements
@@ -99,16 +99,34 @@ def slice_grams_t(R: np.ndarray, w: np.ndarray | None, bounds) -> np.ndarray:
     return out
 
 
+def _cols_per_block(A: np.ndarray) -> int:
+    if A.shape[0] == 1:  # numpy calls gemv
+        return max(64, _MN_GEMV // max(A.shape[1], 1))
+    return max(256, _MNK // max(A.shape[0] * A.shape[1], 1))
+
+
 def matmul_cols(A: np.ndarray, R: np.ndarray) -> np.ndarray:
     """A @ R for A (m, p) and row-stacked variables R (p, n), by blocks of columns."""
     n = R.shape[1]
     out = np.empty((A.shape[0], n))
-    if A.shape[0] == 1:  # numpy calls gemv
-        cols = max(64, _MN_GEMV // max(A.shape[1], 1))
-    else:
-        cols = max(256, _MNK // max(A.shape[0] * A.shape[1], 1))
+    cols = _cols_per_block(A)
     for c in range(0, n, cols):
         np.matmul(A, R[:, c:c + cols], out=out[:, c:c + cols])
+    return out
+
+
+def add_matmul_cols(A: np.ndarray, R: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """``out += A @ R`` in place (out (m, n)), by the blocks of :func:`matmul_cols`: the same
+    numbers as ``matmul_cols(A, R) + out`` without a full-length temporary (a residual written
+    over the channel it is taken from)."""
+    n = R.shape[1]
+    cols = _cols_per_block(A)
+    buf = np.empty((A.shape[0], min(cols, n)))
+    for c in range(0, n, cols):
+        e = min(c + cols, n)
+        blk = buf[:, :e - c]
+        np.matmul(A, R[:, c:e], out=blk)
+        out[:, c:e] += blk
     return out
 
 

@@ -62,7 +62,8 @@ import pandas as pd
 from scipy import stats
 
 from pmmkit.fitting._quantiles import f_ppf, norm_ppf
-from pmmkit.fitting._rows import cross_rows, dot, gram_rows, matmul_cols, slice_grams_t
+from pmmkit.fitting._rows import (add_matmul_cols, cross_rows, dot, gram_rows, matmul_cols,
+                                 slice_grams_t)
 from pmmkit.errors import InputError
 
 __all__ = ["CoefficientEstimate", "LinearFit", "trapezoid_weights", "cycle_slices",
@@ -586,6 +587,29 @@ def _solve_gram(G: np.ndarray, AR: np.ndarray, design):
     return b, (Vs @ Vs.T) / np.outer(d, d), cond, Vt[-1]
 
 
+def _cycle_solutions(Gs: np.ndarray, p: int) -> np.ndarray | None:
+    """The coefficients of every cycle's fit from its Gram ``Gs[j]`` (regressors first, p of
+    them, then the channels), all cycles at once: :func:`_solve_gram` on each, stacked (the same
+    operations on a stack of small matrices instead of one Python call per cycle).
+
+    Returns
+    -------
+    ndarray, shape (n_cycles, p, m), or None
+        None when a cycle's equilibrated condition number is not below ``_NORMAL_EQ_COND``
+        (that cycle needs the SVD of its samples: :func:`_solve_gram` one by one).
+    """
+    G, AR = Gs[:, :p, :p], Gs[:, :p, p:]
+    d = np.sqrt(np.diagonal(G, axis1=1, axis2=2))
+    d[d == 0] = 1.0
+    Ge = G / (d[:, :, None] * d[:, None, :])
+    lam, vec = np.linalg.eigh(Ge)
+    lo, hi = lam[:, 0], lam[:, -1]
+    if not (np.all(lo > 0) and np.all(np.sqrt(hi / lo) < _NORMAL_EQ_COND)):
+        return None
+    inv_e = (vec / lam[:, None, :]) @ vec.transpose(0, 2, 1)
+    return (inv_e @ (AR / d[:, :, None])) / d[:, :, None]
+
+
 def _collinear_message(names, vt_last) -> str:
     order = np.argsort(-np.abs(vt_last))
     involved = [names[i] for i in order[:3] if abs(vt_last[i]) > 0.1]
@@ -641,14 +665,15 @@ def fit_linear(t: np.ndarray, Y: np.ndarray, X: np.ndarray, names: Sequence[str]
     rows[:p] = X.T
     rows[p:] = Y2.T
     return fit_rows(t, rows, p, names, window=window, cycle_edges=cycle_edges,
-                    channels=channels, weights=weights, maxlags=maxlags, what=what)
+                    channels=channels, weights=weights, maxlags=maxlags, what=what,
+                    overwrite_channels=True)
 
 
 def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
              window: tuple[float, float], cycle_edges: np.ndarray,
              channels: Sequence[str] = ("y",), weights: np.ndarray | None = None,
-             maxlags: int | None = None, what: str = "the fit", _gram: list | None = None
-             ) -> list[LinearFit]:
+             maxlags: int | None = None, what: str = "the fit", _gram: list | None = None,
+             overwrite_channels: bool = False) -> list[LinearFit]:
     """:func:`fit_linear` on a row-stacked problem (the layout the analysis builds directly).
 
     Parameters
@@ -658,6 +683,9 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
         contiguous (C order).
     p : int
         Number of regressors.
+    overwrite_channels : bool
+        The channel rows ``rows[p:]`` may be overwritten (by the residuals times the weights):
+        for a caller that built them for this fit only, it saves a full-length temporary.
 
     Other parameters and the result are those of :func:`fit_linear`.
 
@@ -698,14 +726,15 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
                          f"collinear over the analysis window (condition number {cond:.3g}); "
                          "the data cannot separate them")
     XT = rows[:p]
-    E = matmul_cols(-B.T, XT)  # residual rows (m, n), in place of the fitted values
-    E += rows[p:]
     wsum = float(w.sum())
 
-    # per-cycle fits from the per-cycle Grams (a loop over cycles, not samples)
+    # per-cycle fits from the per-cycle Grams (a loop over cycles, not samples); before the
+    # residuals, which may be written over the channel rows (the SVD path reads them)
     cycle_B = None
     notes: list[str] = []
-    if len(slices) >= 2:
+    if len(slices) >= 2 and all(sl.stop - sl.start >= p + 1 for sl in slices):
+        cycle_B = _cycle_solutions(Gs, p)  # (None when one needs the SVD path below)
+    if len(slices) >= 2 and cycle_B is None:
         cyc = []
         for j, sl in enumerate(slices):
             if sl.stop - sl.start < p + 1:
@@ -724,10 +753,16 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
         if cyc is not None:
             cycle_B = np.stack(cyc)  # (n_cycles, p, m)
 
+    if overwrite_channels:  # residual rows (m, n) over the channels
+        E = add_matmul_cols(-B.T, XT, rows[p:])
+    else:  # (the same numbers, in a new array)
+        E = matmul_cols(-B.T, XT)
+        E += rows[p:]
     sw = np.sqrt(w)
+    es = np.empty_like(sw)
     sums = []
     for j in range(m):
-        es = E[j] * sw
+        np.multiply(E[j], sw, out=es)
         den, lag1 = dot(es, es), dot(es[1:], es[:-1])
         L = _andrews_lags(n, den, lag1) if maxlags is None else int(maxlags)
         sums.append((den, lag1, L))

@@ -403,7 +403,8 @@ def fit_harmonics(t: np.ndarray, y, omega: float, *, n_harmonics: int = DEFAULT_
         rows[p + j] = np.asarray(v, dtype=float)[m]
     fits = fit_rows(tw, rows, p, names, window=(window.t_a, window.t_b),
                     cycle_edges=window.edges, channels=list(chans), maxlags=maxlags,
-                    what=f"{pre}harmonic fit", _gram=_keep)
+                    what=f"{pre}harmonic fit", _gram=_keep,
+                    overwrite_channels=True)
     if _keep is not None:
         _keep.append(rows[:p])
     out = {f.channel: HarmonicFit(f, omega=omega, n_harmonics=n_harmonics, t0=t0, extra=extra,

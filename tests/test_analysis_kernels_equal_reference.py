@@ -5,7 +5,9 @@
   its own slice, statsmodels' S_hac_simple) to 1e-12 relative, on harmonic designs with
   non-uniform steps, white noise (exact HAC path, <= 16 lags) and AR(1) noise (blocked HAC).
 - bartlett_sum (C^T C of moving sums) equals statsmodels' S_hac_simple to 1e-10.
-- the blocked products of pmmkit.fitting._rows equal numpy's.
+- the blocked products of pmmkit.fitting._rows equal numpy's; the residuals written in place
+  (add_matmul_cols, fit_rows(overwrite_channels=True)) and the stacked per-cycle solutions
+  equal, bit for bit, the new-array products and the per-cycle _solve_gram they replace.
 - harmonic rows by real rotation equal the complex recurrence they replaced.
 - the thread count does not change any result; whitespace tables read by splitting at the
   single blank equal the exact blank conversion.
@@ -20,9 +22,10 @@ import pytest
 from scipy.signal import lfilter
 from statsmodels.stats.sandwich_covariance import S_hac_simple
 
-from pmmkit.fitting._rows import (cols_dot, cross_rows, gram_rows, matmul_cols, matmul_rows,
-                                  slice_grams_t)
-from pmmkit.fitting.cyclefit import bartlett_sum, fit_linear, hac_covariance, hac_meat_rows
+from pmmkit.fitting._rows import (add_matmul_cols, cols_dot, cross_rows, gram_rows, matmul_cols,
+                                  matmul_rows, slice_grams_t)
+from pmmkit.fitting.cyclefit import (_cycle_solutions, _solve_gram, bartlett_sum, fit_linear,
+                                     fit_rows, hac_covariance, hac_meat_rows)
 from pmmkit.fitting.harmonics import harmonic_design, harmonic_rows
 from tests import _reference_fit as ref
 
@@ -114,6 +117,47 @@ def test_blocked_products_equal_numpy():
     for k in range(3):
         s = slice(b[k], b[k + 1])
         assert _rel(G[k], R[:, s] @ (R[:, s] * w[s]).T) < 1e-13
+
+
+def test_in_place_residuals_are_the_same_numbers():
+    rng = np.random.default_rng(6)
+    R = rng.normal(size=(6, 30001))
+    for A in (rng.normal(size=(2, 6)), rng.normal(size=(1, 6))):
+        Y = rng.normal(size=(A.shape[0], 30001))
+        expect = matmul_cols(A, R)
+        expect += Y
+        got = add_matmul_cols(A, R, Y.copy())
+        assert np.array_equal(got, expect)
+
+
+@pytest.mark.parametrize("rho", [0.0, 0.9])
+def test_fit_rows_overwriting_its_channels_changes_no_number(rho):
+    t, X, Y, names, edges = _problem(6000, rho, 3)
+    rows = np.empty((X.shape[1] + Y.shape[1], t.size))
+    rows[:X.shape[1]], rows[X.shape[1]:] = X.T, Y.T
+    kw = dict(window=(t[0], t[-1]), cycle_edges=edges, channels=["a", "b", "c"])
+    keep = fit_rows(t, rows.copy(), X.shape[1], names, **kw)
+    over = fit_rows(t, rows, X.shape[1], names, overwrite_channels=True, **kw)
+    for a, b in zip(keep, over):
+        assert np.array_equal(a.params, b.params)
+        assert np.array_equal(a.cov_hac, b.cov_hac)
+        assert np.array_equal(a.cycle_params, b.cycle_params)
+        assert (a.resid_rms, a.maxlags, a.white) == (b.resid_rms, b.maxlags, b.white)
+
+
+def test_stacked_cycle_solutions_equal_the_solve_of_each_cycle():
+    rng = np.random.default_rng(7)
+    for p, m, n_cyc in ((3, 1, 7), (5, 2, 7), (11, 3, 8)):
+        Z = rng.normal(size=(p + m, 8000))
+        b = np.linspace(0, 8000, n_cyc + 1).astype(int)
+        Gs = slice_grams_t(Z, rng.uniform(size=8000), b)
+        got = _cycle_solutions(Gs, p)
+        expect = np.stack([_solve_gram(G[:p, :p], G[:p, p:], None)[0] for G in Gs])
+        assert np.array_equal(got, expect)
+    # a cycle that needs the SVD path: no stacked answer (fit_rows solves cycle by cycle)
+    Z = rng.normal(size=(4, 3000))
+    Z[2] = Z[1] + 1e-7 * Z[3]
+    assert _cycle_solutions(slice_grams_t(Z, None, [0, 1500, 3000]), 3) is None
 
 
 def test_harmonic_rows_equal_the_complex_recurrence():

@@ -537,8 +537,8 @@ def _pmm_states(prep: PreparedRun, win: Window, G_h, H, w) -> tuple[float, dict]
         c = _harmonic_projection(G_h, H, w, mo.prime(prep.L, prep.U)[sig][win.slice(prep.t)], 3)
         amp = math.hypot(c[1], c[2])
     # mean v' is v0' = -sin(beta) for nominal yaw with drift, the measured mean otherwise
-    # (the prime states v/U and r L/U of Motion.prime, without the others)
-    states = {"v": float(np.mean(mo.v / prep.U)), "r": float(np.mean(mo.r * prep.L / prep.U)),
+    pr = mo.prime(prep.L, prep.U)  # (v/U and r L/U, computed once per run)
+    states = {"v": float(np.mean(pr["v"])), "r": float(np.mean(pr["r"])),
               ("va" if sig == "v" else "ra"): amp, "omega_prime": wp}
     return amp, states
 

@@ -407,7 +407,8 @@ def memory(toml: str, variant: str) -> dict:
 # A/B against another source tree (the old code): the same records, alternated subprocesses
 def analysis_child(toml: str, variant: str, repeat: str) -> None:
     """In a fresh process on whichever pmmkit is on the path: the records loaded once, then
-    ``analyse_runs`` on them ``repeat`` times (printed as JSON: every time, s)."""
+    ``analyse_runs`` on them ``repeat`` times (printed as JSON: every wall time and CPU time of
+    the process, s)."""
     from pmmkit.campaign import load_campaign
     from pmmkit.derivatives import analyse_runs
 
@@ -420,20 +421,21 @@ def analysis_child(toml: str, variant: str, repeat: str) -> None:
     camp = load_campaign(toml)
     pairs = [(r, r.load()) for r in camp.runs]
     opts = analysis_options(camp, {"prefer_measured": False} if variant == "nominal" else {})
-    times = []
+    times, cpu = [], []
     for _ in range(int(repeat)):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = analyse_runs(pairs, camp.ship, camp.condition, **opts)
+        cpu.append(time.process_time() - c0)
         times.append(time.perf_counter() - t0)
         del res
-    print(json.dumps({"times": times}))
+    print(json.dumps({"times": times, "cpu": cpu}))
 
 
 def ab_analysis(toml: str, variant: str, trees: dict[str, str], rounds: int,
                 repeat: int) -> dict:
-    """Analysis time of each tree (name -> source directory) on the same records, in
+    """Analysis CPU time of each tree (name -> source directory) on the same records, in
     subprocesses with PYTHONPATH to each tree, alternated ``rounds`` times (A B A B ...); per
-    round the best of ``repeat`` analyses. Returns per tree the per-round best times and the
+    round the least of ``repeat`` analyses. Returns per tree the per-round least times and the
     per-round ratios to the first tree."""
     per: dict[str, list[float]] = {k: [] for k in trees}
     for _ in range(rounds):
@@ -442,7 +444,9 @@ def ab_analysis(toml: str, variant: str, trees: dict[str, str], rounds: int,
             p = subprocess.run([sys.executable, __file__, "--_analysis", toml, variant,
                                 str(repeat)], capture_output=True, text=True, check=True,
                                env=env, cwd=str(tree))
-            per[name].append(min(json.loads(p.stdout.strip().splitlines()[-1])["times"]))
+            # CPU time of the process (all its threads): on a shared machine the wall time
+            # counts the other jobs too
+            per[name].append(min(json.loads(p.stdout.strip().splitlines()[-1])["cpu"]))
     first = next(iter(trees))
     return {"times": per, "ratios": {k: [b / a for a, b in zip(per[first], v)]
                                      for k, v in per.items()}}
@@ -456,13 +460,19 @@ def _commit(tree: str) -> str:
     return "?"
 
 
+def _malloc_env() -> str:
+    env = {k: v for k, v in os.environ.items() if k.startswith("MALLOC_")}
+    return ", ".join(f"{k}={v}" for k, v in sorted(env.items())) or "none (glibc's defaults)"
+
+
 def ab_report(ab: dict, args) -> str:
     names = list(args.trees)
     which = ", ".join(f"`{n}` = commit {_commit(t)}" for n, t in args.trees.items())
     lines = ["", f"A/B of the analysis alone (`analyse_runs` on the loaded records, CSV layout; "
                  f"{which} with the changes of this work), each tree in its own process, "
                  f"{args.ab_rounds} alternated rounds, "
-                 f"per round the best of {args.repeat}; the median of the rounds and of the "
+                 f"per round the least CPU time (time.process_time) of {args.repeat}; "
+                 f"glibc malloc variables: {_malloc_env()}; the median of the rounds and of the "
                  f"per-round ratios to `{names[0]}` (target <= 1.00):", "",
              "| motion | " + " | ".join(f"{n} s" for n in names) + " | "
              + " | ".join(f"{n} / {names[0]}" for n in names[1:]) + " |",

@@ -123,18 +123,57 @@ class Motion:
 
         Returns
         -------
-        dict
+        Mapping
             ``v = v/U``, ``r = r L/U``, ``vdot = vdot L/U^2``, ``rdot = rdot L^2/U^2``,
-            ``u = (u - U)/U``, ``udot = udot L/U^2``, ``d = delta`` (rad). Computed once per
-            (L, U) and shared (do not modify the arrays).
+            ``u = (u - U)/U``, ``udot = udot L/U^2``, ``d = delta`` (rad). Each computed when
+            first read and shared for that (L, U) (do not modify the arrays).
         """
         cache = self.__dict__.setdefault("_prime_cache", {})
         key = (float(L), float(U))
         if key not in cache:
-            cache[key] = {"u": (self.u - U) / U, "v": self.v / U, "r": self.r * L / U,
-                          "udot": self.udot * L / U ** 2, "vdot": self.vdot * L / U ** 2,
-                          "rdot": self.rdot * L ** 2 / U ** 2, "d": self.delta}
+            cache[key] = _PrimeStates(self, float(L), float(U))
         return cache[key]
+
+
+class _PrimeStates(Mapping):
+    """The prime states of :meth:`Motion.prime`, each computed when first read: a PMM fit
+    reads four of the seven (a full-length array each, and a temporary)."""
+
+    _KEYS = ("u", "v", "r", "udot", "vdot", "rdot", "d")
+
+    def __init__(self, motion: Motion, L: float, U: float):
+        self._m, self._L, self._U = motion, L, U
+        self._done: dict[str, np.ndarray] = {}
+
+    def _make(self, key: str) -> np.ndarray:
+        m, L, U = self._m, self._L, self._U
+        if key == "u":
+            return (m.u - U) / U
+        if key == "v":
+            return m.v / U
+        if key == "r":
+            return m.r * L / U
+        if key == "udot":
+            return m.udot * L / U ** 2
+        if key == "vdot":
+            return m.vdot * L / U ** 2
+        if key == "rdot":
+            return m.rdot * L ** 2 / U ** 2
+        return m.delta
+
+    def __getitem__(self, key: str) -> np.ndarray:
+        out = self._done.get(key)
+        if out is None:
+            if key not in self._KEYS:
+                raise KeyError(key)
+            out = self._done[key] = self._make(key)
+        return out
+
+    def __iter__(self):
+        return iter(self._KEYS)
+
+    def __len__(self) -> int:
+        return len(self._KEYS)
 
 
 def _smooth_step(tau: np.ndarray, T: float) -> list[np.ndarray]:

@@ -696,7 +696,8 @@ def _total_speed_run(prep: PreparedRun, res: RunResult, td_fit, project,
     first, share = first_harmonic_estimates(kind, res.harmonics, design, prep.q, prep.L, what)
     st = dict(res.states)
     # v0 of yaw with drift as the model's v/V (on a tangent drive v/U is not constant)
-    st["v"] = float(np.mean(mo.v / (prep.U * speed)))
+    vV = prep.U * speed
+    st["v"] = float(np.mean(np.divide(mo.v, vV, out=vV)))
     lo, hi = float(np.min(speed)), float(np.max(speed))
     return RunResult(label=res.label, kind=kind, U=res.U, omega=res.omega,
                      method=("time_domain" if td_fit is not None else "harmonic_ls"),

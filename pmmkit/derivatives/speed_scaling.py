@@ -52,7 +52,9 @@ def speed_exponent(name: str) -> int:
 
 def speed_ratio(motion, U: float) -> np.ndarray:
     """V/U = sqrt(u^2 + v^2)/U of a motion's samples (u, v in m/s, U the carriage speed)."""
-    return np.hypot(np.asarray(motion.u, dtype=float), np.asarray(motion.v, dtype=float)) / U
+    out = np.hypot(np.asarray(motion.u, dtype=float), np.asarray(motion.v, dtype=float))
+    out /= U  # (in place: one full-length array, not two)
+    return out
 
 
 def scale_columns(names, cols, speed: np.ndarray | None) -> list[np.ndarray]:

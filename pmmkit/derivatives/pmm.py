@@ -404,15 +404,21 @@ def harmonic_ls_run_coefficients(kind: str, harmonics, design: dict, q: float, L
         Per channel, the run coefficients of :func:`fourier_run_coefficients`.
     """
     out = {}
+    maps: dict = {}  # (N shares the Phi of Y: its map is computed once)
     for ch in ("X", "Y", "N"):
         h = harmonics[ch]
         names, Phi = design[ch]
+        key = (id(Phi), len(names), _n_harm(h), len(h.names))
         if kind == "pure_sway" and ch == "X" and _n_harm(h) < 4:
             names, Phi = names[:2], Phi[:, :2]  # Xvvvv needs the 4th harmonic
+            key = None
         m = 1 + 2 * _n_harm(h)
-        M = _design_map(Phi[:m], range(m), range(len(names)), len(h.names),
-                        f"{what}{ch}") / (q * (L if ch == "N" else 1.0))
-        out[ch] = h.derive(M, names)
+        M = maps.get(key) if key is not None else None
+        if M is None:
+            M = _design_map(Phi[:m], range(m), range(len(names)), len(h.names), f"{what}{ch}")
+            if key is not None:
+                maps[key] = M
+        out[ch] = h.derive(M / (q * (L if ch == "N" else 1.0)), names)
     return out
 
 
@@ -435,12 +441,16 @@ def first_harmonic_estimates(kind: str, harmonics, design: dict, q: float, L: fl
         Channel -> {linear name: share, rate name: share}.
     """
     est, share = {}, {}
+    maps: dict = {}  # (N shares the Phi of Y: its map is computed once)
     for ch in ("Y", "N"):
         h = harmonics[ch]
         names, Phi = design[ch]
         lin, rate, cub = _linear_terms(kind, ch)
         cols = [names.index(lin), names.index(rate)]
-        M = _design_map(Phi, [1, 2], cols, len(h.names), f"{what}{ch}")
+        key = (id(Phi), tuple(cols), len(h.names))
+        if key not in maps:
+            maps[key] = _design_map(Phi, [1, 2], cols, len(h.names), f"{what}{ch}")
+        M = maps[key]
         B = M[:, :Phi.shape[0]] @ Phi[:, names.index(cub)]
         est[ch] = h.derive(M / (q * (L if ch == "N" else 1.0)), [lin, rate])
         share[ch] = {lin: float(B[0]), rate: float(B[1])}

@@ -475,13 +475,18 @@ def ab_report(ab: dict, args) -> str:
                  f"glibc malloc variables: {_malloc_env()}; the median of the rounds and of the "
                  f"per-round ratios to `{names[0]}` (target <= 1.00):", "",
              "| motion | " + " | ".join(f"{n} s" for n in names) + " | "
-             + " | ".join(f"{n} / {names[0]}" for n in names[1:]) + " |",
-             "|---|" + "---:|" * (2 * len(names) - 1)]
+             + " | ".join(f"{n} / {names[0]}" for n in names[1:])
+             + (f" | {names[-1]} / {names[1]}" if len(names) > 2 else "") + " |",
+             "|---|" + "---:|" * (2 * len(names) - 1 + (len(names) > 2))]
     for v, r in ab.items():
         med = {n: float(np.median(r["times"][n])) for n in names}
         rat = {n: float(np.median(r["ratios"][n])) for n in names[1:]}
+        last = ""
+        if len(names) > 2:  # the last tree against the second (this work against its start)
+            a, b = r["times"][names[1]], r["times"][names[-1]]
+            last = f" | {float(np.median([y / x for x, y in zip(a, b)])):.2f}"
         lines.append(f"| {v} | " + " | ".join(f"{med[n]:.3f}" for n in names) + " | "
-                     + " | ".join(f"{rat[n]:.2f}" for n in names[1:]) + " |")
+                     + " | ".join(f"{rat[n]:.2f}" for n in names[1:]) + last + " |")
     return "\n".join(lines) + "\n"
 
 

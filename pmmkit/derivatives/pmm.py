@@ -213,7 +213,8 @@ def _carriage_design(kind: str, channel: str, s: dict, cache: dict | None = None
             c[key] = make()
         return c[key]
 
-    one = get("one", lambda: np.ones_like(s["v"]))
+    # (a read-only view of one number: the constant column costs no pass over memory)
+    one = get("one", lambda: np.broadcast_to(np.ones(1, dtype=float), np.shape(s["v"])))
     F = channel
     if kind == "pure_sway":
         v = s["v"]
@@ -403,15 +404,21 @@ def harmonic_ls_run_coefficients(kind: str, harmonics, design: dict, q: float, L
         Per channel, the run coefficients of :func:`fourier_run_coefficients`.
     """
     out = {}
+    maps: dict = {}  # (N shares the Phi of Y: its map is computed once)
     for ch in ("X", "Y", "N"):
         h = harmonics[ch]
         names, Phi = design[ch]
+        key = (id(Phi), len(names), _n_harm(h), len(h.names))
         if kind == "pure_sway" and ch == "X" and _n_harm(h) < 4:
             names, Phi = names[:2], Phi[:, :2]  # Xvvvv needs the 4th harmonic
+            key = None
         m = 1 + 2 * _n_harm(h)
-        M = _design_map(Phi[:m], range(m), range(len(names)), len(h.names),
-                        f"{what}{ch}") / (q * (L if ch == "N" else 1.0))
-        out[ch] = h.derive(M, names)
+        M = maps.get(key) if key is not None else None
+        if M is None:
+            M = _design_map(Phi[:m], range(m), range(len(names)), len(h.names), f"{what}{ch}")
+            if key is not None:
+                maps[key] = M
+        out[ch] = h.derive(M / (q * (L if ch == "N" else 1.0)), names)
     return out
 
 
@@ -434,12 +441,16 @@ def first_harmonic_estimates(kind: str, harmonics, design: dict, q: float, L: fl
         Channel -> {linear name: share, rate name: share}.
     """
     est, share = {}, {}
+    maps: dict = {}  # (N shares the Phi of Y: its map is computed once)
     for ch in ("Y", "N"):
         h = harmonics[ch]
         names, Phi = design[ch]
         lin, rate, cub = _linear_terms(kind, ch)
         cols = [names.index(lin), names.index(rate)]
-        M = _design_map(Phi, [1, 2], cols, len(h.names), f"{what}{ch}")
+        key = (id(Phi), tuple(cols), len(h.names))
+        if key not in maps:
+            maps[key] = _design_map(Phi, [1, 2], cols, len(h.names), f"{what}{ch}")
+        M = maps[key]
         B = M[:, :Phi.shape[0]] @ Phi[:, names.index(cub)]
         est[ch] = h.derive(M / (q * (L if ch == "N" else 1.0)), [lin, rate])
         share[ch] = {lin: float(B[0]), rate: float(B[1])}
@@ -536,8 +547,8 @@ def _pmm_states(prep: PreparedRun, win: Window, G_h, H, w) -> tuple[float, dict]
         c = _harmonic_projection(G_h, H, w, mo.prime(prep.L, prep.U)[sig][win.slice(prep.t)], 3)
         amp = math.hypot(c[1], c[2])
     # mean v' is v0' = -sin(beta) for nominal yaw with drift, the measured mean otherwise
-    # (the prime states v/U and r L/U of Motion.prime, without the others)
-    states = {"v": float(np.mean(mo.v / prep.U)), "r": float(np.mean(mo.r * prep.L / prep.U)),
+    pr = mo.prime(prep.L, prep.U)  # (v/U and r L/U, computed once per run)
+    states = {"v": float(np.mean(pr["v"])), "r": float(np.mean(pr["r"])),
               ("va" if sig == "v" else "ra"): amp, "omega_prime": wp}
     return amp, states
 
@@ -589,7 +600,8 @@ class _TimeDomainFit:
                 rows[p + i] = self.Fprime[ch]
             tds = fit_rows(prep.t, rows, p, names + self.wave_names, window=prep.window,
                            cycle_edges=prep.edges, channels=chs, weights=self.weights,
-                           what=f"{self.pre}: time-domain fit of {' and '.join(chs)}{what}")
+                           what=f"{self.pre}: time-domain fit of {' and '.join(chs)}{what}",
+                           overwrite_channels=True)
             for ch, fit in zip(chs, tds):
                 if ch != chs[0]:
                     fit = _renamed(fit, chs[0], ch)
@@ -694,7 +706,8 @@ def _total_speed_run(prep: PreparedRun, res: RunResult, td_fit, project,
     first, share = first_harmonic_estimates(kind, res.harmonics, design, prep.q, prep.L, what)
     st = dict(res.states)
     # v0 of yaw with drift as the model's v/V (on a tangent drive v/U is not constant)
-    st["v"] = float(np.mean(mo.v / (prep.U * speed)))
+    vV = prep.U * speed
+    st["v"] = float(np.mean(np.divide(mo.v, vV, out=vV)))
     lo, hi = float(np.min(speed)), float(np.max(speed))
     return RunResult(label=res.label, kind=kind, U=res.U, omega=res.omega,
                      method=("time_domain" if td_fit is not None else "harmonic_ls"),

@@ -265,6 +265,22 @@ def _flat(ind: dict) -> dict:
 
 
 def run(args) -> int:
+    # The plot process first, so that matplotlib's import overlaps the work (a single
+    # manoeuvre's figures; the Monte Carlo and the speed-loss draw in this process).
+    helper = None
+    if not getattr(args, "no_plots", False) and args.samples is None \
+            and args.maneuver != "speed-loss":
+        from pmmkit.reporting import plot_process
+
+        helper = plot_process.start()
+    try:
+        return _run(args, helper)
+    finally:
+        if helper is not None:
+            helper.close()
+
+
+def _run(args, helper) -> int:
     import numpy as np
 
     from pmmkit._json import json_ready
@@ -379,7 +395,7 @@ def run(args) -> int:
         lambda: _figure(model, mv, dense, ind, inputs, sea_loads))
     _write(Path(args.out), dense, json_ready(indices), mc, figure, mv,
            dpi=getattr(args, "dpi", None), svg=getattr(args, "svg", False),
-           xlsx=getattr(args, "xlsx", False), ship=model.ship)
+           xlsx=getattr(args, "xlsx", False), ship=model.ship, helper=helper)
     if getattr(args, "quiet", False):
         print(f"written to {args.out}")
     else:
@@ -542,11 +558,14 @@ def _straight(model, args, common, sea_loads):
     return traj, ind, {"duration_s": duration}
 
 
-def _figure(model, mv: str, traj, ind: dict, inputs: dict, sea_loads=None):
-    """The plots of the manoeuvre as (file stem, function making the figure): the track with
-    outlines and distances of a turn and its time history, heading, rudder and yaw rate of a
-    zig-zag, the time history and track of the others."""
-    from pmmkit.reporting import plots
+def _figure(model, mv: str, traj, ind: dict, inputs: dict, sea_loads=None) -> list:
+    """The plots of the manoeuvre as (file stem, function, args, kwargs), the function
+    making the figure: the track with outlines and distances of a turn and its time history,
+    heading, rudder and yaw rate of a zig-zag, the time history and track of the others.
+
+    The function is :func:`_plot` and the arguments plain data, so that the plot process
+    forked before the run (:mod:`pmmkit.reporting.plot_process`) can be handed them, and
+    this process need not import matplotlib."""
     from pmmkit.simulation.indices import flat_indices, zigzag_peaks
 
     import numpy as np
@@ -556,9 +575,10 @@ def _figure(model, mv: str, traj, ind: dict, inputs: dict, sea_loads=None):
              "u": traj.u[0], "v": traj.v[0], "r": np.degrees(traj.r[0]),
              "U": np.hypot(traj.u[0], traj.v[0]), "delta": np.degrees(traj.delta[0])}
     name = model.ship.name
+    scale = getattr(model.ship, "scale", None)
+    U0 = float(traj.U0[0])
     if mv == "turning":
-        sub = plots.manoeuvre_subtitle("turning", inputs["rudder_deg"], None, inputs["side"],
-                                       float(traj.U0[0]), traj.L, model.ship)
+        sub = ("turning", inputs["rudder_deg"], None, inputs["side"], U0, traj.L, scale)
         waves = None
         if sea_loads is not None and "drift_vx_m_s" in ind:
             waves = {"mu_deg": sea_loads.wave_direction_deg,
@@ -566,27 +586,43 @@ def _figure(model, mv: str, traj, ind: dict, inputs: dict, sea_loads=None):
                      name: {"drift": (float(ind["drift_vx_m_s"][0]),
                                       float(ind["drift_vy_m_s"][0])),
                             "period_s": float(ind["turn_period_s"][0])}}
-        return [("turning", lambda: plots.plot_turning(
-                    {name: frame}, traj.L, title=f"{model.name}: turning circle",
-                    indices={name: flat_indices(ind)}, beam=getattr(model.ship, "B", None),
-                    subtitle=sub, waves=waves)),
-                ("turning_history", lambda: plots.plot_turn_history(
-                    frame, title=f"{model.name}: turning circle", U0=float(traj.U0[0]),
-                    L=traj.L, subtitle=sub))]
+        return [("turning", _plot, ("plot_turning", sub, {name: frame}, traj.L),
+                 dict(title=f"{model.name}: turning circle",
+                      indices={name: flat_indices(ind)}, beam=getattr(model.ship, "B", None),
+                      waves=waves)),
+                ("turning_history", _plot, ("plot_turn_history", sub, frame),
+                 dict(title=f"{model.name}: turning circle", U0=U0, L=traj.L))]
     if mv == "zigzag":
-        sub = plots.manoeuvre_subtitle("zigzag", inputs["rudder_deg"], inputs["heading_deg"],
-                                       inputs["side"], float(traj.U0[0]), traj.L, model.ship)
-        return [(mv, lambda: plots.plot_zigzag(
-            {name: frame}, title=f"{model.name}: zig-zag",
-            overshoots={name: zigzag_peaks(ind, inputs["heading_deg"], inputs["side"])},
-            heading=inputs["heading_deg"], subtitle=sub))]
-    return [(mv, lambda: plots.plot_time_history(
-        frame, title=f"{model.name}: {mv}, U0 = {float(traj.U0[0]):.3g} m/s", L=traj.L))]
+        sub = ("zigzag", inputs["rudder_deg"], inputs["heading_deg"], inputs["side"], U0,
+               traj.L, scale)
+        return [(mv, _plot, ("plot_zigzag", sub, {name: frame}),
+                 dict(title=f"{model.name}: zig-zag",
+                      overshoots={name: zigzag_peaks(ind, inputs["heading_deg"],
+                                                     inputs["side"])},
+                      heading=inputs["heading_deg"]))]
+    return [(mv, _plot, ("plot_time_history", None, frame),
+             dict(title=f"{model.name}: {mv}, U0 = {U0:.3g} m/s", L=traj.L))]
+
+
+def _plot(function: str, subtitle: tuple | None, *args, **kwargs):
+    """The figure ``pmmkit.reporting.plots.<function>(*args, **kwargs)``, with the subtitle
+    ``plots.manoeuvre_subtitle(kind, rudder, heading, side, U0, L, ship)`` of ``subtitle``
+    (the ship's scale last) when given: a module-level function, picklable with its data."""
+    from types import SimpleNamespace
+
+    from pmmkit.reporting import plots
+
+    if subtitle is not None:  # (the ship as far as the subtitle reads it)
+        *words, scale = subtitle
+        kwargs["subtitle"] = plots.manoeuvre_subtitle(*words, SimpleNamespace(scale=scale))
+    return getattr(plots, function)(*args, **kwargs)
 
 
 def _write(out: Path, traj, indices: dict, mc=None, figure=None, mv: str = "manoeuvre", *,
-           dpi=None, svg: bool = False, xlsx: bool = False, ship=None) -> None:
-    """Write the files together (pmmkit.outputs.atomic_directory: all or nothing)."""
+           dpi=None, svg: bool = False, xlsx: bool = False, ship=None, helper=None) -> None:
+    """Write the files together (pmmkit.outputs.atomic_directory: all or nothing); the
+    figures in ``helper`` (a :class:`pmmkit.reporting.plot_process.PlotProcess`) when given
+    and able, else here."""
     from pmmkit.outputs import atomic_directory
 
     with atomic_directory(out) as tmp:
@@ -601,13 +637,15 @@ def _write(out: Path, traj, indices: dict, mc=None, figure=None, mv: str = "mano
                                                 "samples": (tmp / "samples.csv", None),
                                                 "band": (tmp / "band.csv", None)})
         if figure is not None:
-            # deferred: matplotlib costs ~0.3 s to import, not paid with --no-plots
-            from pmmkit.reporting.render import PlotJobs
+            todo = [(tmp / stem, make, a, kw) for stem, make, a, kw in figure()]
+            if helper is None or helper.draw(todo, dpi=dpi, svg=svg) is None:
+                # deferred: matplotlib costs ~0.3 s to import, not paid with --no-plots
+                from pmmkit.reporting.render import PlotJobs
 
-            jobs = PlotJobs(dpi=dpi, svg=svg)  # (a turn's two figures on two cores)
-            for stem, make in figure():
-                jobs.add(tmp / stem, make)
-            jobs.run()
+                jobs = PlotJobs(dpi=dpi, svg=svg)  # (a turn's two figures on two cores)
+                for path, make, a, kw in todo:
+                    jobs.add(path, make, *a, **kw)
+                jobs.run()
 
 
 # units of the columns of trajectory.csv (the unit row of its sheet)

@@ -34,6 +34,7 @@ import matplotlib
 
 from pmmkit._progress import step
 from pmmkit.reporting import plots
+from pmmkit.reporting.plot_process import caught_warnings, reissue
 
 __all__ = ["PlotJobs", "plot_workers"]
 
@@ -168,30 +169,14 @@ class PlotJobs:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             out = self._do(job, capture=False)[0]
-        return out, [(str(w.message), w.category, w.filename, w.lineno) for w in caught]
+        return out, caught_warnings(caught)
 
     def _done(self, jobs, i: int, result) -> str | None:
         out, caught = result
-        # the warnings again where the filters of the caller see them, as from the module
-        # that gave them (its registry: a warning shown once is shown once here too)
-        for message, category, filename, lineno in caught:
-            module = _module_of(filename)
-            warnings.warn_explicit(
-                message, category, filename, lineno,
-                module=None if module is None else module.__name__,
-                registry=None if module is None else
-                vars(module).setdefault("__warningregistry__", {}))
+        reissue(caught)  # where the filters of the caller see them
         if out is not None:
             step(self.progress, f"plot {Path(out).stem}", "plot")
         return out
-
-
-def _module_of(filename: str):
-    """The loaded module of a source file, or None."""
-    for module in list(sys.modules.values()):
-        if getattr(module, "__file__", None) == filename:
-            return module
-    return None
 
 
 @contextmanager

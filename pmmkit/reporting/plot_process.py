@@ -32,6 +32,8 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
+from pmmkit.reporting._relay import caught_warnings, reissue
+
 __all__ = ["PlotProcess", "start"]
 
 
@@ -81,7 +83,7 @@ def start() -> PlotProcess | None:
     recv, send = ctx.Pipe(duplex=True)
     # not a daemon: it forks the helpers of PlotJobs (multiprocessing refuses a daemon
     # children); it ends when this end of the pipe closes, which close() and exit do
-    p = ctx.Process(target=_serve, args=(send,))
+    p = ctx.Process(target=_serve, args=(send, recv))
     try:
         with warnings.catch_warnings():  # (Python >= 3.12 warns of any daemon thread)
             warnings.filterwarnings("ignore", "This process", DeprecationWarning)
@@ -154,9 +156,10 @@ class PlotProcess:
         self.close()
 
 
-def _serve(conn) -> None:
+def _serve(conn, parent_end) -> None:
     """The plot process: matplotlib imported, then the jobs made when they come."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it ends this
+    parent_end.close()  # (inherited: held open here, the parent's close would never be seen)
     try:
         render = _import_render()  # what this process is for, while the parent works
 
@@ -220,30 +223,3 @@ def _import_render():
 def _one_line_kwdoc(artist) -> str:
     """What a docstring of the plot process says in place of an artist's properties."""
     return "Properties: (not listed in pmmkit's plot process)"
-
-
-def caught_warnings(caught) -> list[tuple]:
-    """Recorded warnings (``warnings.catch_warnings(record=True)``) as picklable tuples
-    (message, category, filename, lineno), for :func:`reissue` in another process."""
-    return [(str(w.message), w.category, w.filename, w.lineno) for w in caught]
-
-
-def reissue(caught) -> None:
-    """Give the warnings of :func:`caught_warnings` again where the caller's filters see
-    them, as from the module that gave them (its registry: a warning shown once is shown
-    once here too)."""
-    for message, category, filename, lineno in caught:
-        module = _module_of(filename)
-        warnings.warn_explicit(
-            message, category, filename, lineno,
-            module=None if module is None else module.__name__,
-            registry=None if module is None else
-            vars(module).setdefault("__warningregistry__", {}))
-
-
-def _module_of(filename: str):
-    """The loaded module of a source file, or None."""
-    for module in list(sys.modules.values()):
-        if getattr(module, "__file__", None) == filename:
-            return module
-    return None

@@ -34,7 +34,7 @@ import matplotlib
 
 from pmmkit._progress import step
 from pmmkit.reporting import plots
-from pmmkit.reporting.plot_process import caught_warnings, reissue
+from pmmkit.reporting._relay import caught_warnings, reissue
 
 __all__ = ["PlotJobs", "plot_workers"]
 

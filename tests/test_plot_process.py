@@ -155,8 +155,8 @@ def test_the_shortened_import_leaves_the_artists_as_they_are(tmp_path):
 
 
 def test_no_plot_process_where_the_figures_are_drawn_here(monkeypatch):
-    # matplotlib is imported in this test process: its backend and figures are the caller's
-    assert "matplotlib" in sys.modules
+    import matplotlib  # noqa: F401 - imported here: its backend and figures are the caller's
+
     assert plot_process.start() is None
     monkeypatch.delitem(sys.modules, "matplotlib")  # (put back after the test)
     monkeypatch.setenv("PMMKIT_PLOT_WORKERS", "1")

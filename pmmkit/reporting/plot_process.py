@@ -109,6 +109,7 @@ class PlotProcess:
 
     def __init__(self, process, conn):
         self._process, self._conn = process, conn
+        self._answered = False
 
     def draw(self, jobs: list[tuple[Path, Callable, tuple, dict]], *, dpi: int | None = None,
              svg: bool = False) -> list[Path] | None:
@@ -127,6 +128,7 @@ class PlotProcess:
             try:
                 self._conn.send(([(str(p), f, a, k) for p, f, a, k in jobs], dpi, svg))
                 answer = self._conn.recv()
+                self._answered = True  # (it exits by itself now)
             except (EOFError, OSError, pickle.PicklingError, AttributeError, TypeError):
                 return None  # the child is gone, or a job is not plain data
             if answer[0] != "ok":
@@ -138,10 +140,14 @@ class PlotProcess:
             self.close()
 
     def close(self) -> None:
-        """End the plot process (at once when it has no jobs) and wait for it."""
+        """End the plot process and wait for it: killed unless it has answered (the command
+        failed, drew nothing or was interrupted: neither its import nor its figures are
+        waited for)."""
         if self._conn is not None:
-            self._conn.close()  # (a child waiting for jobs reads the end of the pipe)
+            self._conn.close()
             self._conn = None
+            if self._process is not None and not self._answered:
+                self._process.kill()
         if self._process is not None:
             self._process.join(timeout=30)
             if self._process.is_alive():

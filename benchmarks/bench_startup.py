@@ -87,12 +87,16 @@ PATHS = {
 TABLE_PATHS = ("pmmkit simulate TABLE --base s175", "pmmkit model TABLE --base s175")
 IMPORT_TARGET = 0.3
 
-# A child that times the imports of a module list (s).
+# A child that times the imports of a module list (s). After pmmkit.cli, what pmmkit.cli.main
+# does before a command imports anything (OpenBLAS's idle threads set to sleep at once, where
+# the tree has it), so that the imports cost what they cost in a command.
 _IMPORTS_CHILD = """
 import importlib, sys, time
 t0, c0 = time.perf_counter(), time.process_time()
 for m in sys.argv[1:]:
-    importlib.import_module(m)
+    module = importlib.import_module(m)
+    if m == "pmmkit.cli":
+        getattr(module, "_idle_blas_threads_sleep", lambda: None)()
 print(time.perf_counter() - t0, time.process_time() - c0)
 """
 

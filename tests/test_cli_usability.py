@@ -4,6 +4,7 @@ the campaign template and the compact derivative table."""
 
 import io
 import json
+import os
 import subprocess
 import sys
 import warnings
@@ -198,3 +199,24 @@ def test_warning_formatter_leaves_recorders_alone():
         warnings.simplefilter("always")
         warnings.warn("x", PmmkitWarning)
     assert len(caught) == 1
+
+
+_BLAS = """
+import os, sys
+{before}
+import pmmkit.cli
+pmmkit.cli._idle_blas_threads_sleep()
+print(os.environ.get("OPENBLAS_THREAD_TIMEOUT"))
+"""
+
+
+@pytest.mark.parametrize("before, env, expected", [
+    ("", {}, "4"),  # set before numpy loads: its idle workers sleep at once
+    ("", {"OPENBLAS_THREAD_TIMEOUT": "9"}, "9"),  # the user's setting wins
+    ("import numpy", {}, "None"),  # too late for OpenBLAS: left alone
+])
+def test_the_cli_lets_idle_blas_threads_sleep(before, env, expected):
+    full = {k: v for k, v in os.environ.items() if k != "OPENBLAS_THREAD_TIMEOUT"}
+    out = subprocess.run([sys.executable, "-c", _BLAS.format(before=before)],
+                         capture_output=True, text=True, check=True, env={**full, **env})
+    assert out.stdout.strip() == expected

@@ -167,7 +167,9 @@ def _serve(conn, parent_end) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's: it ends this
     parent_end.close()  # (inherited: held open here, the parent's close would never be seen)
     try:
-        render = _import_render()  # what this process is for, while the parent works
+        with warnings.catch_warnings(record=True) as imported:  # (given again with the jobs')
+            warnings.simplefilter("always")
+            render = _import_render()  # what this process is for, while the parent works
 
         try:
             message = conn.recv()
@@ -181,7 +183,7 @@ def _serve(conn, parent_end) -> None:
                 for path, make, args, kwargs in jobs:
                     plot_jobs.add(path, make, *args, **kwargs)
                 paths = plot_jobs.run()
-            answer = ("ok", [str(p) for p in paths], caught_warnings(caught))
+            answer = ("ok", [str(p) for p in paths], caught_warnings([*imported, *caught]))
         except Exception:  # noqa: BLE001 - made again by the parent, which raises it
             answer = ("failed", traceback.format_exc())
         conn.send(answer)

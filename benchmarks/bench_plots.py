@@ -13,9 +13,12 @@ the sum over the demo's figures of that kind. ``--profile NAME`` prints a cProfi
 figures whose name starts with NAME. ``--out DIR`` keeps the PNG files (to compare two trees
 pixel by pixel: ``--compare DIR_A DIR_B``).
 
-``--whole TREE_A TREE_B [--runs 5]`` times the whole processes of the issue (``pmmkit demo``,
-``analyze`` of the bundled s175_deep_calm, ``simulate s175 --rudder 10``, each with and without
-plots) with each tree on the path in turn; results in benchmarks/results_plots.md.
+``--whole TREE_A TREE_B [--runs 5] [--commands NAME,...]`` times the whole processes of the
+issue (``pmmkit demo``, ``analyze`` of the bundled s175_deep_calm, ``simulate kvlcc2`` (its
+turn and the IMO runs), ``simulate s175 --rudder 10`` and ``simulate`` of the seed's
+derivative table on ``--base s175``, each with and without plots; ``--commands`` picks some
+by the names of :data:`COMMANDS`) with each tree on the path in turn; results in
+benchmarks/results_plots.md.
 """
 
 from __future__ import annotations
@@ -207,23 +210,36 @@ COMMANDS = {
     "simulate": ["simulate", "s175", "--rudder", "10", "--out", "OUT", "-q"],
     "simulate --no-plots": ["simulate", "s175", "--rudder", "10", "--out", "OUT", "-q",
                             "--no-plots"],
+    "simulate kvlcc2": ["simulate", "kvlcc2", "--out", "OUT", "-q"],
+    "simulate kvlcc2 --no-plots": ["simulate", "kvlcc2", "--out", "OUT", "-q", "--no-plots"],
+    "simulate TABLE": ["simulate", "TABLE", "--base", "s175", "--out", "OUT", "-q"],
+    "simulate TABLE --no-plots": ["simulate", "TABLE", "--base", "s175", "--out", "OUT", "-q",
+                                  "--no-plots"],
 }
 
 
-def whole(trees: list[Path], runs: int) -> int:
+def whole(trees: list[Path], runs: int, names: list[str] | None = None) -> int:
     """Each command of :data:`COMMANDS` in a fresh process per tree, the trees in turn (A B A
     B ...); median wall and CPU seconds (user + system of the process and its children,
     ``os.wait4``) per tree and the ratio to the first tree."""
     import shutil
     import subprocess
 
-    campaign = Path(__file__).resolve().parent.parent / "datasets" / "campaigns" / \
-        "s175_deep_calm" / "campaign.toml"
+    root = Path(__file__).resolve().parent.parent
+    campaign = root / "datasets" / "campaigns" / "s175_deep_calm" / "campaign.toml"
+    table = root / "datasets" / "s175_seed" / "deep_calm"
+    unknown = sorted(set(names or ()) - set(COMMANDS))
+    if unknown:
+        print(f"no such command: {', '.join(unknown)}; commands: {', '.join(COMMANDS)}",
+              file=sys.stderr)
+        return 2
     print(f"| command | {' | '.join(f'{t} wall (s) | cpu (s)' for t in trees)} | "
           f"wall {trees[-1].name} / {trees[0].name} |")
     print("|---|" + "---:|---:|" * len(trees) + "---:|")
     with tempfile.TemporaryDirectory() as tmp:
         for name, args in COMMANDS.items():
+            if names and name not in names:
+                continue
             wall = {t: [] for t in trees}
             cpu = {t: [] for t in trees}
             for _ in range(runs):
@@ -231,7 +247,7 @@ def whole(trees: list[Path], runs: int) -> int:
                     out = Path(tmp) / "out"
                     shutil.rmtree(out, ignore_errors=True)
                     argv = [a.replace("OUT", str(out)).replace("CAMPAIGN", str(campaign))
-                            for a in args]
+                            .replace("TABLE", str(table)) for a in args]
                     env = {**os.environ, "PYTHONPATH": str(t)}
                     t0 = time.perf_counter()
                     proc = subprocess.Popen([sys.executable, "-m", "pmmkit", *argv], env=env,
@@ -261,11 +277,14 @@ def main(argv=None) -> int:
     ap.add_argument("--whole", nargs="+", type=Path, metavar="TREE",
                     help="time the whole processes of the issue with each tree on the path")
     ap.add_argument("--runs", type=int, default=5, help="runs per tree (--whole)")
+    ap.add_argument("--commands", default="", help="--whole: these commands only (names of "
+                    "COMMANDS, comma-separated)")
     args = ap.parse_args(argv)
     if args.compare:
         return compare(*args.compare)
     if args.whole:
-        return whole(args.whole, args.runs)
+        return whole(args.whole, args.runs,
+                     [c.strip() for c in args.commands.split(",") if c.strip()] or None)
     t0 = time.perf_counter()
     study = demo_study()
     todo = [j for j in jobs(study) if j[1].split("/")[-1].startswith(args.only)

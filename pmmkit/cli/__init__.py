@@ -148,13 +148,14 @@ def _idle_blas_threads_sleep() -> None:
     """Let OpenBLAS's idle worker threads sleep at once instead of spinning (this process and
     the processes it starts; the user's own setting wins).
 
-    OpenBLAS (numpy's BLAS) starts a worker thread per core when numpy is imported, and an
-    idle worker busy-waits about 2**28 clock cycles (~0.1 s) before it sleeps: the second
-    core burnt at start-up (a table-based ``simulate`` or ``model``: 0.1 s of CPU above its
-    wall time in its imports) and after every threaded BLAS call, taken from the forked plot
-    processes. ``OPENBLAS_THREAD_TIMEOUT=4`` (2**4 cycles, OpenBLAS's smallest) makes it sleep
-    at once; the threads and how OpenBLAS splits its work are unchanged (the same numbers),
-    a threaded call only wakes them. Read when OpenBLAS loads: nothing once numpy is imported.
+    OpenBLAS (numpy's BLAS) starts its worker threads (one per core but the caller's) when
+    numpy is imported, and an idle worker busy-waits about 2**28 clock cycles (~0.1 s) before
+    it sleeps: the second core burnt at start-up (a table-based ``simulate`` or ``model``:
+    0.1 s of CPU above its wall time in its imports) and after every threaded BLAS call,
+    taken from the forked plot processes. ``OPENBLAS_THREAD_TIMEOUT=4`` (2**4 cycles,
+    OpenBLAS's smallest) makes it sleep at once; the threads and how OpenBLAS splits its work
+    are unchanged (the same numbers), a threaded call only wakes them. Read when OpenBLAS
+    loads: nothing once numpy is imported.
     """
     if "numpy" not in sys.modules:
         os.environ.setdefault("OPENBLAS_THREAD_TIMEOUT", "4")

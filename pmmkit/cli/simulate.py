@@ -270,6 +270,8 @@ def run(args) -> int:
     helper = None
     if not getattr(args, "no_plots", False) and args.samples is None \
             and args.maneuver != "speed-loss":
+        import numpy  # noqa: F401 - before the fork: imported once for both processes
+
         from pmmkit.reporting import plot_process
 
         helper = plot_process.start()

@@ -19,7 +19,7 @@ imported, ``MPLBACKEND`` other than Agg); the caller then draws with ``PlotJobs`
 does :meth:`PlotProcess.draw` (returns None) when the child cannot take the jobs: it died, a
 job could not be pickled or failed, so that an error is raised by this process, as without
 the plot process. Every figure is drawn by the same code either way: the same files, byte for
-byte (tests/test_plot_jobs.py).
+byte (tests/test_plot_jobs.py, tests/test_plot_process.py).
 """
 
 from __future__ import annotations
@@ -32,24 +32,9 @@ import warnings
 from collections.abc import Callable
 from pathlib import Path
 
-from pmmkit.reporting._relay import caught_warnings, reissue
+from pmmkit.reporting._processes import caught_warnings, cores, reissue
 
 __all__ = ["PlotProcess", "start"]
-
-
-def _cores() -> int:
-    """The cores this process may run on (``PMMKIT_PLOT_WORKERS`` overrides), as
-    :func:`pmmkit.reporting.render.plot_workers` counts them."""
-    env = os.environ.get("PMMKIT_PLOT_WORKERS", "").strip()
-    if env:
-        try:
-            return max(int(env), 1)
-        except ValueError:
-            return 1
-    try:
-        return len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        return os.cpu_count() or 1
 
 
 def _may_fork() -> bool:
@@ -57,7 +42,7 @@ def _may_fork() -> bool:
     importing matplotlib)."""
     import threading
 
-    if not sys.platform.startswith("linux") or _cores() < 2:
+    if not sys.platform.startswith("linux") or cores() < 2:
         return False
     if "matplotlib" in sys.modules:  # the caller's matplotlib (a backend chosen, figures open)
         return False
@@ -81,7 +66,7 @@ def start() -> PlotProcess | None:
         if stream is not None:
             stream.flush()
     recv, send = ctx.Pipe(duplex=True)
-    # not a daemon: it forks the helpers of PlotJobs (multiprocessing refuses a daemon
+    # not a daemon: it forks the helpers of PlotJobs (multiprocessing gives a daemon no
     # children); it ends when this end of the pipe closes, which close() and exit do
     p = ctx.Process(target=_serve, args=(send, recv))
     try:

@@ -34,7 +34,7 @@ import matplotlib
 
 from pmmkit._progress import step
 from pmmkit.reporting import plots
-from pmmkit.reporting._relay import caught_warnings, reissue
+from pmmkit.reporting._processes import caught_warnings, cores, reissue
 
 __all__ = ["PlotJobs", "plot_workers"]
 
@@ -45,21 +45,11 @@ def plot_workers(n_jobs: int) -> int:
     The cores this process may run on, at most one per figure; ``PMMKIT_PLOT_WORKERS`` (an
     integer >= 1) overrides the core count.
     """
-    env = os.environ.get("PMMKIT_PLOT_WORKERS", "").strip()
-    if env:
-        try:
-            cores = max(int(env), 1)
-        except ValueError:
-            cores = 1
-    else:
-        try:
-            cores = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):
-            cores = os.cpu_count() or 1
-    if (cores < 2 or n_jobs < 2 or not sys.platform.startswith("linux")
+    n = cores()
+    if (n < 2 or n_jobs < 2 or not sys.platform.startswith("linux")
             or matplotlib.get_backend().lower() != "agg" or _threads_running()):
         return 1
-    return min(cores, n_jobs)
+    return min(n, n_jobs)
 
 
 def _threads_running() -> bool:

@@ -1,13 +1,30 @@
-"""Warnings of one process given again in another: the plot helpers' (pmmkit.reporting.render)
-and the plot process' (pmmkit.reporting.plot_process) warnings reach their caller's filters.
-No matplotlib here: the caller of the plot process does not import it."""
+"""What the plot processes share (pmmkit.reporting.render's forked helpers and the plot process
+of pmmkit.reporting.plot_process): the cores they may use, counted once, and the warnings of
+one process given again in another, where the caller's filters see them. No matplotlib here:
+the caller of the plot process does not import it."""
 
 from __future__ import annotations
 
+import os
 import sys
 import warnings
 
-__all__ = ["caught_warnings", "reissue"]
+__all__ = ["cores", "caught_warnings", "reissue"]
+
+
+def cores() -> int:
+    """The cores this process may run on; ``PMMKIT_PLOT_WORKERS`` (an integer >= 1)
+    overrides the count."""
+    env = os.environ.get("PMMKIT_PLOT_WORKERS", "").strip()
+    if env:
+        try:
+            return max(int(env), 1)
+        except ValueError:
+            return 1
+    try:
+        return len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        return os.cpu_count() or 1
 
 
 def caught_warnings(caught) -> list[tuple]:

@@ -34,6 +34,7 @@ import matplotlib
 
 from pmmkit._progress import step
 from pmmkit.reporting import plots
+from pmmkit.reporting._processes import caught_warnings, cores, reissue
 
 __all__ = ["PlotJobs", "plot_workers"]
 
@@ -44,21 +45,11 @@ def plot_workers(n_jobs: int) -> int:
     The cores this process may run on, at most one per figure; ``PMMKIT_PLOT_WORKERS`` (an
     integer >= 1) overrides the core count.
     """
-    env = os.environ.get("PMMKIT_PLOT_WORKERS", "").strip()
-    if env:
-        try:
-            cores = max(int(env), 1)
-        except ValueError:
-            cores = 1
-    else:
-        try:
-            cores = len(os.sched_getaffinity(0))
-        except (AttributeError, OSError):
-            cores = os.cpu_count() or 1
-    if (cores < 2 or n_jobs < 2 or not sys.platform.startswith("linux")
+    n = cores()
+    if (n < 2 or n_jobs < 2 or not sys.platform.startswith("linux")
             or matplotlib.get_backend().lower() != "agg" or _threads_running()):
         return 1
-    return min(cores, n_jobs)
+    return min(n, n_jobs)
 
 
 def _threads_running() -> bool:
@@ -168,30 +159,14 @@ class PlotJobs:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             out = self._do(job, capture=False)[0]
-        return out, [(str(w.message), w.category, w.filename, w.lineno) for w in caught]
+        return out, caught_warnings(caught)
 
     def _done(self, jobs, i: int, result) -> str | None:
         out, caught = result
-        # the warnings again where the filters of the caller see them, as from the module
-        # that gave them (its registry: a warning shown once is shown once here too)
-        for message, category, filename, lineno in caught:
-            module = _module_of(filename)
-            warnings.warn_explicit(
-                message, category, filename, lineno,
-                module=None if module is None else module.__name__,
-                registry=None if module is None else
-                vars(module).setdefault("__warningregistry__", {}))
+        reissue(caught)  # where the filters of the caller see them
         if out is not None:
             step(self.progress, f"plot {Path(out).stem}", "plot")
         return out
-
-
-def _module_of(filename: str):
-    """The loaded module of a source file, or None."""
-    for module in list(sys.modules.values()):
-        if getattr(module, "__file__", None) == filename:
-            return module
-    return None
 
 
 @contextmanager

@@ -350,3 +350,41 @@ def test_numba_is_imported_only_where_the_kernel_runs():
     before, after = json.loads(out.stdout.strip().splitlines()[-1])
     assert before is False  # import pmmkit, single runs, the numpy batch
     assert after is HAS_NUMBA
+
+
+_PROGRAM = """
+import json, os, sys, warnings
+warnings.simplefilter("ignore")
+from pmmkit.cli import main
+from pmmkit.datasets import dataset_path
+out = sys.argv[1]
+sys.argv = ["pmmkit", "analyze", str(dataset_path("campaigns", "s175_deep_calm", "campaign.toml")),
+            "--quiet", "--no-plots", "--out", out + "/d"]
+try:
+    main()
+except SystemExit:
+    pass
+sys.argv = ["pmmkit", "simulate", out + "/d", "--base", "s175", "--rudder", "10", "--samples", "8",
+            "--seed", "1", "--no-plots", "--quiet", "--out", out + "/mc"]
+status = main()
+print(json.dumps([status, "numba" in sys.modules, os.environ.get("PMMKIT_KERNEL")]))
+"""
+
+
+@pytest.mark.slow  # a fresh interpreter, an analysis and a Monte Carlo
+@pytest.mark.parametrize("setting", [None, "auto"])
+def test_the_program_runs_its_monte_carlo_on_numpy_unless_told(tmp_path, setting):
+    """A command's Monte Carlo (a batch of a few draws) would pay numba's load (~0.3 s) or its
+    compilation (~13 s) for ~25 ms saved: the program sets PMMKIT_KERNEL=numpy where the user
+    set nothing, and the user's setting wins."""
+    import os
+    env = {k: v for k, v in os.environ.items() if k != "PMMKIT_KERNEL"}
+    if setting is not None:
+        env["PMMKIT_KERNEL"] = setting
+    out = subprocess.run([sys.executable, "-c", _PROGRAM, str(tmp_path)], capture_output=True,
+                         text=True, timeout=600, env=env)
+    assert out.returncode == 0, out.stderr
+    status, imported, kernel = json.loads(out.stdout.strip().splitlines()[-1])
+    assert status == 0
+    assert kernel == ("numpy" if setting is None else setting)
+    assert imported is (setting == "auto" and HAS_NUMBA)

@@ -187,6 +187,10 @@ def main(argv: list[str] | None = None) -> int:
         from pmmkit.cli._malloc import tune_allocator
 
         tune_allocator()
+        # One command's batches (a Monte Carlo of a few hundred draws) do not pay for loading
+        # numba (~0.3 s, ~13 s when it compiles): the program integrates on numpy unless
+        # PMMKIT_KERNEL says otherwise (docs/simulation_speed.md)
+        os.environ.setdefault("PMMKIT_KERNEL", "numpy")
     _provenance.set_command(sys.argv[1:] if argv is None else argv)
     _progress._LEVEL[0] = _progress.output_level(args)
     _shown.clear()

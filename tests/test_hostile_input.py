@@ -150,11 +150,24 @@ def test_labels_with_control_characters_or_semicolons_are_refused(tmp_path, cli,
 
 
 @pytest.mark.slow
-def test_a_300_character_label_is_analysed(tmp_path, cli):
+def test_a_300_character_label_is_analysed(tmp_path, cli, recwarn):
     camp = sway_campaign(tmp_path, labels=("L" * 300, "sway_30cm"))
     rc, _, err = cli(["analyze", camp, "--out", tmp_path / "o"])
     assert rc == 0, err
     assert len(list((tmp_path / "o" / "plots").glob("fit_LLL*.png"))) == 1
+    # the figures show it shortened: a whole one squeezed the axes out of the cycle figure
+    # (matplotlib: "constrained_layout not applied because axes sizes collapsed to zero")
+    assert not [w for w in recwarn if "constrained_layout" in str(w.message)]
+
+
+def test_a_long_label_is_shown_shortened_in_figures():
+    from pmmkit.reporting.fit_plots import LABEL_CHARS, _shown
+    assert _shown("sway_30cm") == "sway_30cm"
+    assert _shown("x" * LABEL_CHARS) == "x" * LABEL_CHARS
+    long = "run " + "a" * 100 + " 30 cm end"
+    short = _shown(long)
+    assert len(short) == LABEL_CHARS and short.startswith("run aaa") and short.endswith("30 cm end")
+    assert "\u2026" in short
 
 
 # -- 2. report --out never overwrites what pmmkit did not write --------------------------------

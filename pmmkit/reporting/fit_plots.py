@@ -29,6 +29,20 @@ __all__ = ["save_analysis", "plot_analysis", "add_analysis_plots", "plot_run", "
            "plot_amplitudes", "plot_yaw_drift", "plot_static"]
 
 
+#: The longest run label a figure shows whole (a longer one squeezes a legend or a title out
+#: of the figure: matplotlib then gives up its layout); the file name keeps the whole label.
+LABEL_CHARS = 48
+
+
+def _shown(label: str) -> str:
+    """``label`` as a figure shows it: whole, or its start and end around an ellipsis."""
+    label = str(label)
+    if len(label) <= LABEL_CHARS:
+        return label
+    tail = LABEL_CHARS // 3
+    return label[:LABEL_CHARS - tail - 1] + "\u2026" + label[-tail:]
+
+
 def plot_run(analysis, label: str):
     """Figure of one PMM run: its whole record (body axes, at O, hydrodynamic) with the
     harmonic fit on top, the discarded ramp-up shaded, the residual on its own axis and
@@ -60,7 +74,7 @@ def plot_run(analysis, label: str):
     return plots.plot_harmonic_fit(
         t, signals, window=res.window, motion=_motion_panels(prep, run, record, win),
         wave_parts=waves or None, note=note,
-        title=f"{label} ({res.kind.replace('_', ' ')}, w' = {res.omega_prime:.3g}, "
+        title=f"{_shown(label)} ({res.kind.replace('_', ' ')}, w' = {res.omega_prime:.3g}, "
               f"{res.n_periods} periods analysed): {analysis.campaign.condition.name}")
 
 
@@ -100,11 +114,14 @@ def plot_cycles(analysis, kind: str):
             tc = fit.t0 + np.radians(centres) / fit.omega
             fitted = fit.predict(tc) - (0.0 if wave is None else _wave_part(fit, tc))
             by[ch] = (mean, sd, fitted)
-        runs[f"{label} ({res.n_periods} cycles)"] = by
+        key = f"{_shown(label)} ({res.n_periods} cycles)"
+        if key in runs:  # two long labels alike but in the middle: both shown whole
+            key = f"{label} ({res.n_periods} cycles)"
+        runs[key] = by
         m = prep.motion
         name, values = (("y0 (m)", m.y) if kind == "pure_sway"
                         else ("psi (deg)", np.degrees(m.psi)))
-        motion[f"{label} ({res.n_periods} cycles)"] = (
+        motion[key] = (
             name, _phase_average(prep.t, values, res.omega, res.harmonics["Y"].t0)[1])
     return plots.plot_pmm_cycle(centres, runs, motion=motion,
                                 title=f"{kind.replace('_', ' ')}: cycles averaged over the "
@@ -230,7 +247,7 @@ def plot_yaw_drift(analysis):
         r_p = m.r * L / U
         rdot_p = m.rdot * L ** 2 / U ** 2
         v_p = float(np.mean(m.v / U))
-        s = {"label": res.label, "drift_deg": round(float(prep.drift), 6)}
+        s = {"label": _shown(res.label), "drift_deg": round(float(prep.drift), 6)}
         omega, t0 = res.omega, res.harmonics["Y"].t0
         s["r"] = _phase_average(prep.t, r_p, omega, t0)[1]
         for ch, scale in (("Y", prep.q), ("N", prep.q * L)):

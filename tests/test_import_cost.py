@@ -19,6 +19,9 @@ ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
 TABLE = dataset_path("s175_seed", "deep_calm")
 #: Modules of the analysis' fits that a table-based command must not load.
 FITTING = ("statsmodels", "scipy.stats", "scipy.signal", "matplotlib")
+#: ... nor pandas: pmmkit's own tables (derivatives.csv, covariance.csv) are plain CSV, read
+#: without it (pmmkit.derivatives.files.plain_csv; tests/test_derivative_records.py)
+TABLE_PATH = FITTING + ("pandas",)
 
 _CHILD = """
 import json, sys
@@ -48,7 +51,7 @@ def test_a_simulation_on_a_derivative_table_imports_no_fitting_code(tmp_path):
     # in the quick set (about 1 s): the one command path the issue is about
     argv = ["simulate", str(TABLE), "--base", "s175", "--maneuver", "turning", "--no-plots",
             "-q", "--out", str(tmp_path / "sim")]
-    got = _loaded(f"from pmmkit.cli import main\nstatus = main({argv!r})")
+    got = _loaded(f"from pmmkit.cli import main\nstatus = main({argv!r})", TABLE_PATH)
     assert got == {"status": 0, "loaded": []}
     assert (tmp_path / "sim" / "indices.json").is_file()
 
@@ -69,7 +72,7 @@ def test_the_table_path_of_simulate_and_model_imports_no_numba(tmp_path):
 @pytest.mark.slow  # a fresh interpreter
 def test_a_model_built_from_a_derivative_table_imports_no_fitting_code(tmp_path):
     argv = ["model", str(TABLE), "--base", "s175", "--out", str(tmp_path / "m.json")]
-    got = _loaded(f"from pmmkit.cli import main\nstatus = main({argv!r})")
+    got = _loaded(f"from pmmkit.cli import main\nstatus = main({argv!r})", TABLE_PATH)
     assert got == {"status": 0, "loaded": []}
     assert (tmp_path / "m.json").is_file()
 

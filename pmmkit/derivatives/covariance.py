@@ -33,9 +33,12 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # pandas is imported where a frame is made or read by it: a table-based
+    import pandas as pd  # command reads pmmkit's plain tables without it (files.plain_csv)
 
 from pmmkit.errors import InputError
 
@@ -127,6 +130,8 @@ class JointCovariance:
                 c = self.matrix[i, j]
                 if i == j or (math.isfinite(c) and c != 0.0):
                     rows.append((*self.keys[i], *self.keys[j], c))
+        import pandas as pd
+
         return pd.DataFrame(rows, columns=list(COVARIANCE_COLUMNS))
 
     def to_dict(self) -> dict:
@@ -151,17 +156,29 @@ class JointCovariance:
         if missing:
             raise InputError(f"missing column {missing[0]!r} (expected "
                              f"{', '.join(COVARIANCE_COLUMNS)})", file=path, line=1)
+        return cls.from_records(frame[list(COVARIANCE_COLUMNS)].to_dict("records"), path)
+
+    @classmethod
+    def from_records(cls, records: Sequence[Mapping], path=None) -> "JointCovariance":
+        """:meth:`from_frame` of the frame's rows as mappings (column -> value), every one
+        with the columns of :data:`COVARIANCE_COLUMNS` (a plain covariance.csv read without
+        pandas: :func:`pmmkit.derivatives.table.read_covariance_csv`).
+
+        Raises
+        ------
+        InputError
+            As :meth:`from_frame`.
+        """
         keys: dict = {}
         entries = {}
-        for n, row in enumerate(frame.itertuples(index=False), start=2):
-            ki = (str(row.name_i).strip(), str(row.source_i if isinstance(row.source_i, str)
-                                               else "").strip())
-            kj = (str(row.name_j).strip(), str(row.source_j if isinstance(row.source_j, str)
-                                               else "").strip())
+        for n, row in enumerate(records, start=2):
+            si, sj = row["source_i"], row["source_j"]
+            ki = (str(row["name_i"]).strip(), str(si if isinstance(si, str) else "").strip())
+            kj = (str(row["name_j"]).strip(), str(sj if isinstance(sj, str) else "").strip())
             try:
-                c = float(row.cov)
+                c = float(row["cov"])
             except (TypeError, ValueError):
-                raise InputError(f"not a number: {row.cov!r}", file=path, line=n,
+                raise InputError(f"not a number: {row['cov']!r}", file=path, line=n,
                                  column="cov") from None
             for k in (ki, kj):
                 keys.setdefault(k, len(keys))

@@ -8,14 +8,19 @@ by ``;``), ``condition`` the campaign's condition name.
 
 from __future__ import annotations
 
+import csv
 import io
 import json
 import math
+import re
 from collections.abc import Mapping
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # pandas is imported where a frame is made or read by it: a table-based
+    import pandas as pd  # command reads pmmkit's plain tables without it (files.plain_csv)
 
 from pmmkit import __version__
 from pmmkit._json import json_ready, read_json_object
@@ -30,7 +35,7 @@ __all__ = ["DERIVATIVE_COLUMNS", "UNITS_SYSTEM", "check_derivative_frame", "to_c
            "to_markdown", "runs_markdown", "kinds_markdown", "total_speed_markdown", "to_latex",
            "latex_name", "to_json", "json_ready", "total_speed_rows", "total_speed_info",
            "write_derivative_tables",
-           "read_derivatives_csv", "read_derivatives_json"]
+           "read_derivatives_csv", "read_derivative_records", "read_derivatives_json"]
 
 UNITS_SYSTEM = "SNAME L^2 prime (forces / 0.5 rho L^2 U^2, moments / 0.5 rho L^3 U^2)"
 
@@ -370,9 +375,14 @@ def read_derivatives_csv(path: str | Path) -> pd.DataFrame:
         Unreadable file, missing columns, unknown names, non-numeric values, naming the file,
         line and column.
     """
-
     path = Path(path)
-    text = read_input_text(path, "derivative table")  # a regular UTF-8 file, bounded
+    return _checked_frame(read_input_text(path, "derivative table"), path)
+
+
+def _checked_frame(text: str, path: Path) -> pd.DataFrame:
+    """:func:`read_derivatives_csv` of the file's text."""
+    import pandas as pd
+
     try:
         frame = pd.read_csv(io.StringIO(text), dtype=str, keep_default_na=False)
     except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError,
@@ -393,7 +403,7 @@ def read_derivatives_csv(path: str | Path) -> pd.DataFrame:
         except InputError as exc:
             raise InputError(exc.reason, file=path, line=i + 2, column="name") from None
     frame["name"] = names
-    for col in ("value", "std_error", "ci_low", "ci_high"):
+    for col in _NUMERIC:
         if col not in frame.columns:
             continue
         text = frame[col].str.strip()
@@ -408,3 +418,92 @@ def read_derivatives_csv(path: str | Path) -> pd.DataFrame:
                              f"({frame['name'].iloc[i]})", file=path, line=i + 2, column=col)
         frame[col] = num
     return frame
+
+
+_NUMERIC = ("value", "std_error", "ci_low", "ci_high")
+#: A plain decimal number (what pmmkit writes): parsed by float() to the same double as by
+#: pandas (checked on 2.4 million numbers in tests/test_derivative_records.py)
+_DECIMAL = re.compile(r"[+-]?(?:\d+\.?\d*|\.\d+)(?:[eE][+-]?\d+)?")
+
+
+def plain_csv(text: str) -> tuple[list[str], list[list[str]]] | None:
+    """The header (stripped) and rows of a comma-separated table in which every reading
+    agrees: no carriage return, quotes only as a CSV writer puts them (the text is what
+    ``csv.writer`` writes of its rows: a field quoted because it holds a comma, a quote or a
+    line end), no blank line, every row as long as the header, header names present and
+    distinct, at least one row. None for any other table (read it with pandas, whose rules
+    and messages then apply).
+
+    The tables pmmkit writes (derivatives.csv, covariance.csv) are such tables: read this
+    way they need no pandas (its import is ~0.15 s of a table-based ``pmmkit simulate``).
+    """
+    if "\r" in text:
+        return None
+    if '"' in text:
+        try:
+            rows = list(csv.reader(io.StringIO(text), strict=True))
+        except csv.Error:
+            return None
+        again = io.StringIO()
+        csv.writer(again, lineterminator="\n").writerows(rows)
+        if again.getvalue() != (text if text.endswith("\n") else text + "\n"):
+            return None  # quoted otherwise than a writer quotes: pandas' reading decides
+    else:
+        lines = text.split("\n")
+        if lines and lines[-1] == "":
+            lines.pop()
+        rows = [line.split(",") for line in lines]
+    if len(rows) < 2:
+        return None
+    header = [h.strip() for h in rows[0]]
+    if "" in header or len(set(header)) != len(header):
+        return None
+    n = len(header)
+    if any(len(cells) != n or not "".join(cells).strip() for cells in rows[1:]):
+        return None
+    return header, rows[1:]
+
+
+def _number(cell: str) -> float | None:
+    """A cell of a numeric column as :func:`_checked_frame` reads it: NaN for '' or 'nan'
+    (any case), the number for a plain decimal, None for anything else."""
+    cell = cell.strip()
+    if cell == "" or cell.lower() == "nan":
+        return math.nan
+    return float(cell) if _DECIMAL.fullmatch(cell) else None
+
+
+def read_derivative_records(path: str | Path) -> list[dict]:
+    """The rows of :func:`read_derivatives_csv` as dicts (column -> value), in file order.
+
+    A plain table (:func:`plain_csv`) whose every name and number reads is taken without
+    pandas; any other table, and every error, goes through :func:`read_derivatives_csv`, so
+    the rows and the messages are the same either way.
+    """
+    path = Path(path)
+    text = read_input_text(path, "derivative table")
+    records = _plain_records(text)
+    return records if records is not None else _checked_frame(text, path).to_dict("records")
+
+
+def _plain_records(text: str) -> list[dict] | None:
+    table = plain_csv(text)
+    if table is None or "name" not in table[0] or "value" not in table[0]:
+        return None
+    header, rows = table
+    numeric = [(j, c) for j, c in enumerate(header) if c in _NUMERIC]
+    i_name = header.index("name")
+    out = []
+    for cells in rows:
+        rec = dict(zip(header, cells))
+        try:
+            rec["name"] = parse_name(cells[i_name].strip()).name
+        except InputError:
+            return None
+        for j, c in numeric:
+            v = _number(cells[j])
+            if v is None or (c == "value" and not math.isfinite(v)):
+                return None
+            rec[c] = v
+        out.append(rec)
+    return out

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
-import pandas as pd
+if TYPE_CHECKING:  # pandas is imported where a frame is made or read by it: a table-based
+    import pandas as pd  # command reads pmmkit's plain tables without it (files.plain_csv)
 
 from pmmkit._json import json_ready
 from pmmkit.record import time_word
@@ -245,6 +247,8 @@ class RunResult:
             f = est.to_frame(alpha).reset_index()
             f.insert(0, "channel", ch)
             frames.append(f)
+        import pandas as pd
+
         out = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
         out.insert(0, "run", self.label)
         return out

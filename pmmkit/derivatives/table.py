@@ -21,13 +21,17 @@ from __future__ import annotations
 
 import math
 import shutil
+import sys
 import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
-import pandas as pd
+
+if TYPE_CHECKING:  # pandas is imported where a frame is made or read by it: a table-based
+    import pandas as pd  # command reads pmmkit's plain tables without it (files.plain_csv)
 
 from pmmkit._json import json_ready
 from pmmkit.campaign.file import Condition, Waves
@@ -36,8 +40,9 @@ from pmmkit.conventions import parse_name
 from pmmkit.derivatives import files
 from pmmkit.derivatives.budget import UncertaintyBudget, budget_from_doc
 from pmmkit.derivatives.files import total_speed_info, total_speed_rows
-from pmmkit.derivatives.covariance import (JointCovariance, campaign_covariance,
-                                           covariance_from_doc, covariance_key)
+from pmmkit.derivatives.covariance import (COVARIANCE_COLUMNS, JointCovariance,
+                                           campaign_covariance, covariance_from_doc,
+                                           covariance_key)
 from pmmkit.derivatives.results import (DERIVATIVE_COLUMNS, STEADY_SOURCE, Derivative, Refusal,
                                         RunResult, refusal_lines)
 from pmmkit.errors import InputError, PmmkitWarning
@@ -394,11 +399,15 @@ class DerivativeTable:
             lo, hi = d.conf_int(alpha)
             rows.append((d.name, d.value, d.std_error, lo, hi, d.source, tuple(d.runs),
                          self.condition))
+        import pandas as pd
+
         return pd.DataFrame(rows, columns=list(DERIVATIVE_COLUMNS))
 
     def conf_int(self, alpha: float = 0.05) -> pd.DataFrame:
         """Confidence intervals indexed by (name, source): columns ``lower``, ``upper``."""
         f = self.to_frame(alpha)
+        import pandas as pd
+
         return pd.DataFrame({"lower": f["ci_low"].to_numpy(), "upper": f["ci_high"].to_numpy()},
                             index=pd.MultiIndex.from_frame(f[["name", "source"]]))
 
@@ -410,6 +419,8 @@ class DerivativeTable:
             f.insert(1, "kind", r.kind)
             f.insert(2, "omega_prime", r.omega_prime)
             frames.append(f)
+        import pandas as pd
+
         return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
     def summary(self) -> str:
@@ -531,7 +542,8 @@ class DerivativeTable:
         """
         if isinstance(source, DerivativeTable):
             return source
-        if isinstance(source, pd.DataFrame):
+        pd = sys.modules.get("pandas")  # (a frame is given only where pandas is imported)
+        if pd is not None and isinstance(source, pd.DataFrame):
             rows, cond = _rows_from_frame(source, condition, None)
             return cls(rows, condition=cond)
         if isinstance(source, Mapping):
@@ -549,8 +561,10 @@ class DerivativeTable:
             directory, csv, js = p.parent, p, p.parent / "derivatives.json"
         doc = files.read_derivatives_json(js) if js.exists() else None
         if csv.exists():
-            rows, cond = _rows_from_frame(files.read_derivatives_csv(csv), condition, csv)
+            rows, cond = _rows_from_records(files.read_derivative_records(csv), condition, csv)
         elif doc is not None and isinstance(doc.get("derivatives"), list):
+            import pandas as pd
+
             frame = pd.DataFrame(doc["derivatives"])
             if "runs" in frame.columns:
                 frame["runs"] = [";".join(r) if isinstance(r, list) else r
@@ -593,23 +607,30 @@ def _runs(value) -> tuple[str, ...]:
 def _rows_from_frame(frame: pd.DataFrame, condition: str | None, path) -> tuple[list, str]:
     """The rows of a frame in the derivatives.csv columns (only name and value required), of
     one condition."""
-    f = frame
+    return _rows_from_records(frame.to_dict("records"), condition, path, list(frame.columns))
+
+
+def _rows_from_records(records: list[dict], condition: str | None, path,
+                       columns=None) -> tuple[list, str]:
+    """The rows of :func:`_rows_from_frame` from the frame's records (column -> value) and
+    its columns (default: the first record's keys)."""
+    f = records
     cond = ""
-    if "condition" in f.columns:
-        conds = f["condition"].astype(str).str.strip()
+    if "condition" in (columns if columns is not None else (f[0] if f else ())):
+        conds = [str(r["condition"]).strip() for r in f]
         if condition is not None:
-            f = f[conds == condition]
-            if f.empty:
+            f = [r for r, c in zip(f, conds) if c == condition]
+            if not f:
                 raise InputError(f"no row has condition {condition!r}; the table has "
-                                 + ", ".join(sorted(conds.unique())), file=path)
+                                 + ", ".join(sorted(set(conds))), file=path)
             cond = condition
-        elif conds.nunique() > 1:
+        elif len(set(conds)) > 1:
             raise InputError("the table holds several conditions (" + ", ".join(sorted(
-                conds.unique())) + "); select one (--condition)", file=path)
-        elif len(conds):
-            cond = str(conds.iloc[0])
+                set(conds))) + "); select one (--condition)", file=path)
+        else:
+            cond = conds[0]
     out = []
-    for _, row in f.iterrows():
+    for row in f:
         out.append(Derivative(
             name=parse_name(str(row["name"]).strip()).name, value=float(row["value"]),
             std_error=_float(row.get("std_error", math.nan)),
@@ -703,6 +724,11 @@ def read_covariance_csv(path) -> JointCovariance:
     InputError
         Unreadable file, missing columns, values that are not numbers.
     """
+    records = _plain_covariance(path)
+    if records is not None:
+        return JointCovariance.from_records(records, path)
+    import pandas as pd
+
     try:
         frame = pd.read_csv(path, dtype={"name_i": str, "source_i": str, "name_j": str,
                                          "source_j": str}, keep_default_na=False,
@@ -711,3 +737,32 @@ def read_covariance_csv(path) -> JointCovariance:
             pd.errors.EmptyDataError) as exc:
         raise InputError(f"cannot read the covariance table: {exc}", file=path) from None
     return JointCovariance.from_frame(frame, path)
+
+
+def _plain_covariance(path) -> list[dict] | None:
+    """The rows of a plain covariance.csv (:func:`pmmkit.derivatives.files.plain_csv`, every
+    ``cov`` a plain decimal or NaN) as pandas reads them, without pandas; None for any other
+    file (read by pandas, with its messages)."""
+    try:
+        with open(path, encoding="utf-8", newline="") as fh:
+            text = fh.read()
+    except (OSError, UnicodeDecodeError):
+        return None
+    table = files.plain_csv(text)
+    if table is None or not set(COVARIANCE_COLUMNS) <= set(table[0]):
+        return None
+    header, rows = table
+    j = header.index("cov")
+    out = []
+    for cells in rows:
+        cell = cells[j]
+        if cell in ("", "nan", "NaN"):
+            c = math.nan
+        elif files._DECIMAL.fullmatch(cell):
+            c = float(cell)
+        else:
+            return None
+        rec = dict(zip(header, cells))
+        rec["cov"] = c
+        out.append(rec)
+    return out

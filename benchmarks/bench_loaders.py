@@ -56,22 +56,13 @@ from pathlib import Path
 
 import numpy as np
 
+# (this directory is on sys.path when a benchmark runs as a script)
+from bench_analyze import _round_sig  # records rounded as bench_analyze.py writes them
+
 ROOT = Path(__file__).resolve().parents[1]
 NAMES = ["time", "Fx", "Fy", "Mz", "y", "psi"]
 CHANNELS = {"time": "time", "X": "Fx", "Y": "Fy", "N": "Mz", "y": "y",
             "psi": {"column": "psi", "unit": "deg"}}
-
-
-def _round_sig(x: np.ndarray, digits: int) -> np.ndarray:
-    """x rounded to ``digits`` significant digits (as bench_analyze.py writes its records)."""
-    with np.errstate(divide="ignore", invalid="ignore"):
-        e = np.floor(np.log10(np.abs(x)))
-    e = np.where(np.isfinite(e), e, 0.0)
-    m = (digits - 1 - e).astype(int)
-    up = m >= 0
-    s_up = 10.0 ** np.where(up, m, 0)
-    s_dn = 10.0 ** np.where(up, 0, -m)
-    return np.where(up, np.round(x * s_up) / s_up, np.round(x / s_dn) * s_dn)
 
 
 def write_files(d: Path, n_rows: int, n_files: int) -> dict[str, list[Path]]:

@@ -716,7 +716,7 @@ def integrate(model: ManoeuvringModel, controller: Controller, U0=None, t_max: f
 def _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max, on_divergence,
               recorder, keep):
     """The output steps of :func:`integrate` on the batch engine."""
-    n_members, L = prep.batch_size, prep.L
+    n_members = prep.batch_size
     first = np.vstack((y, rudder.angle(0.0)[None]))
     store = [first]
     if recorder is not None:
@@ -767,14 +767,9 @@ def _rk4_loop(model, prep, controller, engine, rudder, y, dt, n_steps, t_max, on
             finished[done & (finished < 0)] = n + 1
             if done.all():
                 break
-    if not done.all() and not controller.open_ended:
-        warnings.warn(f"{int((~done).sum())} of {n_members} runs did not complete the manoeuvre "
-                      f"within t_max = {t_max:g} s", stacklevel=3)  # integrate's caller
     times = np.arange(len(store)) * dt if keep else np.array([t])
-    traj = _trajectory(np.stack(store), times, L, prep, controller, diverged, t_div, before,
-                       after)
-    traj.finished = finished if keep else np.where(finished >= 0, 0, -1)
-    return traj
+    return _loop_end(prep, controller, np.stack(store), times, diverged, t_div, before, after,
+                     finished, done, t_max, keep)
 
 
 def _compiled_loop(model, prep, controller, rudder, y, dt, n_steps, t_max, on_divergence,
@@ -791,10 +786,19 @@ def _compiled_loop(model, prep, controller, rudder, y, dt, n_steps, t_max, on_di
         i = raised
         raise SimulationDiverged(_diverged_message(model, i, float(t_div[i]), before[i],
                                                    after[i], prep.U0[i], n_members))
-    if not done.all() and not controller.open_ended:
-        warnings.warn(f"{int((~done).sum())} of {n_members} runs did not complete the manoeuvre "
-                      f"within t_max = {t_max:g} s", stacklevel=3)  # integrate's caller
     times = np.arange(samples.shape[0]) * dt if keep else np.array([n_run * dt])
+    return _loop_end(prep, controller, samples, times, diverged, t_div, before, after,
+                     finished, done, t_max, keep)
+
+
+def _loop_end(prep, controller, samples, times, diverged, t_div, before, after, finished, done,
+              t_max, keep):
+    """The trajectory of a finished RK4 loop (:func:`_rk4_loop`, :func:`_compiled_loop`), with
+    the warning for members that did not complete the manoeuvre."""
+    if not done.all() and not controller.open_ended:
+        warnings.warn(f"{int((~done).sum())} of {prep.batch_size} runs did not complete the "
+                      f"manoeuvre within t_max = {t_max:g} s",
+                      stacklevel=4)  # integrate's caller (through the loop)
     traj = _trajectory(samples, times, prep.L, prep, controller, diverged, t_div, before,
                        after)
     traj.finished = finished if keep else np.where(finished >= 0, 0, -1)

@@ -188,14 +188,20 @@ return {
 """
 
 
-def probe(driver: WebDriver, url: str) -> dict:
+def load(driver: WebDriver, url: str) -> None:
+    """Open ``url`` and wait until the page has loaded, its closing script included."""
     driver.get(url)  # returns after the load event ("normal" page-load strategy) ...
     deadline = time.monotonic() + 60.0
     # ... but chromedriver can return while a large data-URI page is still 'loading' on a
-    # busy machine: wait for the load to complete before reading the page
+    # busy machine (seen in CI: a click before the page's script ran enlarged nothing)
     while (driver.script("return document.readyState;") != "complete"
            and time.monotonic() < deadline):
         time.sleep(0.1)
+    assert driver.script("return document.readyState;") == "complete", url
+
+
+def probe(driver: WebDriver, url: str) -> dict:
+    load(driver, url)
     return driver.script(PROBE.replace("arguments_ids", json.dumps(list(SECTIONS))))
 
 
@@ -316,7 +322,7 @@ def test_report_fits_an_a4_page_when_printed(results, driver):
     """The print stylesheet: at the width of an A4 page nothing sticks out, and the browser
     prints a PDF of several pages."""
     driver.resize(*WINDOW)
-    driver.get((results / "report.html").as_uri())
+    load(driver, (results / "report.html").as_uri())
     driver.cdp("Emulation.setEmulatedMedia", {"media": "print"})
     driver.cdp("Emulation.setDeviceMetricsOverride", {"width": A4_CSS_PX, "height": 1100,
                                                       "deviceScaleFactor": 1, "mobile": False})
@@ -338,7 +344,7 @@ def test_report_fits_an_a4_page_when_printed(results, driver):
 
 def test_click_enlarges_a_figure(results, driver):
     driver.resize(*WINDOW)
-    driver.get((results / "report.html").as_uri())
+    load(driver, (results / "report.html").as_uri())
     got = driver.script("""
       const img = document.querySelector('figure img');
       img.click();
@@ -353,7 +359,7 @@ def test_click_enlarges_a_figure(results, driver):
 def test_screenshot_is_not_blank(results, driver):
     import matplotlib.image as mpimg
 
-    driver.get((results / "report.html").as_uri())
+    load(driver, (results / "report.html").as_uri())
     shot = driver.screenshot()
     assert shot[:8] == b"\x89PNG\r\n\x1a\n"
     pixels = mpimg.imread(io.BytesIO(shot), format="png")

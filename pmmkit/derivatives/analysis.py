@@ -8,10 +8,12 @@ per (name, source)) and ``to_dict()`` with the per-run fit details.
 
 from __future__ import annotations
 
+import multiprocessing
 import os
+import sys
 import warnings
-from collections.abc import Iterable
-from concurrent.futures import ThreadPoolExecutor
+from collections.abc import Iterable, Sequence
+from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 from pmmkit.campaign.file import Condition
 from pmmkit.captive.kinematics import KINDS, PERIODIC_KINDS
@@ -33,7 +35,7 @@ from pmmkit.fitting.harmonics import DEFAULT_HARMONICS
 from pmmkit.ship import Ship
 
 __all__ = ["analyse_runs", "analyse_run", "combine_results", "assemble_runs",
-           "analysis_threads", "CampaignResults"]
+           "analysis_threads", "analysis_workers", "CampaignResults"]
 
 
 #: The 0.1 name of an analysed campaign's table: a :class:`DerivativeTable` (its ``by_kind``,
@@ -134,17 +136,90 @@ def analysis_threads() -> int:
     return 1
 
 
-def _analyse_each(runs_with_records: Iterable, ship: Ship, condition, opts: dict) -> list:
+#: Fewest runs per worker process in the automatic choice: below it a pool's start (a fork of
+#: the caller per worker, ~10-30 ms) and the results' way back are not won back.
+MIN_RUNS_PER_WORKER = 4
+#: Fewest samples (all records) in the automatic choice, for the same reason.
+MIN_SAMPLES_FOR_WORKERS = 200_000
+
+
+def _fork_is_safe() -> bool:
+    """Whether worker processes can be forked: Linux and the BSDs (macOS' system libraries
+    are not fork-safe, Windows has no fork)."""
+    return (sys.platform != "darwin"
+            and "fork" in multiprocessing.get_all_start_methods())
+
+
+def _usable_cores() -> int:
+    if hasattr(os, "sched_getaffinity"):
+        return len(os.sched_getaffinity(0))  # the cores this process may run on
+    return os.cpu_count() or 1
+
+
+def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) -> int:
+    """Processes that analyse a campaign's records at once (1: in this process).
+
+    Parameters
+    ----------
+    n_runs : int, optional
+        Record runs to analyse; no more workers than runs.
+    n_samples : int, optional
+        Samples of all their records together.
+
+    Returns
+    -------
+    int
+        The environment variable ``PMMKIT_WORKERS`` when it is an integer (``1``: no worker
+        processes), else (unset or ``auto``) one worker per usable core when there are at least
+        :data:`MIN_RUNS_PER_WORKER` runs per worker and :data:`MIN_SAMPLES_FOR_WORKERS`
+        samples, else 1. Always 1 where processes cannot be forked (Windows, macOS).
+
+    Raises
+    ------
+    InputError
+        ``PMMKIT_WORKERS`` neither an integer >= 1 nor ``auto``.
+    """
+    env = os.environ.get("PMMKIT_WORKERS", "").strip().lower()
+    if env and env != "auto":
+        try:
+            n = int(env)
+        except ValueError:
+            n = 0
+        if n < 1:
+            raise InputError(f"PMMKIT_WORKERS must be an integer >= 1 or 'auto', got {env!r}")
+    else:
+        n = _usable_cores()
+        if n_runs is not None:
+            n = min(n, n_runs // MIN_RUNS_PER_WORKER)
+        if n_samples is not None and n_samples < MIN_SAMPLES_FOR_WORKERS:
+            n = 1
+    if n_runs is not None:
+        n = min(n, n_runs)
+    return max(1, n) if _fork_is_safe() else 1
+
+
+def _analyse_each(runs_with_records: Iterable, ship: Ship, condition, opts: dict,
+                  workers: int | None = 1) -> list:
     """:func:`_analyse_one` for every (run, record), in order; the first failing run (in order)
     raises.
 
-    With a lazy iterator (records loaded as they are asked for, as
-    :func:`pmmkit.study.analyse_campaign` does) the runs are analysed on worker threads while
-    the main thread parses the next file (the parser's own threads and the analysis overlap);
-    a list is analysed on :func:`analysis_threads` threads.
+    A list of more than one run with ``workers`` > 1 (None: :func:`analysis_workers`) is
+    analysed in that many forked worker processes (:func:`_analyse_in_processes`). With a lazy
+    iterator (records loaded as they are asked for) the runs are analysed on worker threads
+    while the main thread parses the next file (the parser's own threads and the analysis
+    overlap); a list is otherwise analysed on :func:`analysis_threads` threads.
     """
-    nthreads = analysis_threads()
     lazy = not isinstance(runs_with_records, (list, tuple))
+    if not lazy and len(runs_with_records) > 1:
+        if workers is None:
+            workers = analysis_workers(len(runs_with_records),
+                                       sum(_n_samples(rec) for _, rec in runs_with_records))
+        elif not _fork_is_safe():
+            workers = 1
+        if min(workers, len(runs_with_records)) > 1:
+            workers = min(workers, len(runs_with_records))
+            return _analyse_in_processes(runs_with_records, ship, condition, opts, workers)
+    nthreads = analysis_threads()
     if nthreads == 1 and not lazy:
         return [_analyse_one(run, rec, ship, condition, opts) for run, rec in runs_with_records]
 
@@ -159,6 +234,72 @@ def _analyse_each(runs_with_records: Iterable, ship: Ship, condition, opts: dict
                 f.cancel()
 
 
+def _n_samples(record) -> int:
+    n = getattr(record, "n_samples", None)
+    return int(n) if n is not None else 0
+
+
+# The job of a worker process: (pairs, ship, condition, opts), set by the pool's initializer.
+# The processes are forked, so the records come to them as the caller's own pages (shared
+# until written, and the analysis never writes them), not pickled.
+_WORKER_JOB: tuple | None = None
+_REPREPARE = "reprepare"  # a _Reprepare marker: rebuilt by the caller around its own record
+
+
+def _worker_start(job: tuple) -> None:
+    global _WORKER_JOB
+    _WORKER_JOB = job
+
+
+def _worker_analyse(i: int) -> tuple:
+    """In a worker process: :func:`_analyse_one` of the job's run ``i``, with the warnings it
+    raised (message, category, file, line), for the caller to raise again in run order."""
+    pairs, ship, condition, opts = _WORKER_JOB
+    run, rec = pairs[i]
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")  # all of them reach the caller, whose filters decide
+        keep, res, msgs, dead = _analyse_one(run, rec, ship, condition, opts)
+    if isinstance(keep, _Reprepare):
+        keep = _REPREPARE  # (pickled it would carry the whole record back)
+    return keep, res, msgs, dead, [(w.message, w.category, w.filename, w.lineno)
+                                   for w in caught]
+
+
+def _analyse_in_processes(pairs: Sequence, ship: Ship, condition, opts: dict,
+                          workers: int) -> list:
+    """:func:`_analyse_one` of every (run, record) in ``workers`` forked processes; the same
+    list, in order, as the serial loop (the same numbers: each run's analysis is the same code
+    on the same samples).
+
+    Each run's warnings are raised again here in run order. A run whose analysis failed in
+    its worker (or whose result could not come back, or whose worker died) is analysed again
+    in this process, so the first failing run in order raises as it does serially, with its
+    own traceback and warnings. The pool is shut down (its processes joined) on every way out.
+    """
+    job = (list(pairs), ship, condition, opts)
+    out = []
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"),
+                               initializer=_worker_start, initargs=(job,))
+    try:
+        futures = [pool.submit(_worker_analyse, i) for i in range(len(job[0]))]
+        for i, fut in enumerate(futures):
+            try:
+                keep, res, msgs, dead, caught = fut.result()
+            except Exception:
+                run, rec = job[0][i]
+                out.append(_analyse_one(run, rec, ship, condition, opts))  # raises as serially
+                continue
+            for message, category, filename, lineno in caught:
+                warnings.warn_explicit(message, category, filename, lineno)
+            if isinstance(keep, str):  # _REPREPARE
+                run, rec = job[0][i]
+                keep = _Reprepare(run, rec, ship, condition, opts)
+            out.append((keep, res, msgs, dead))
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+    return out
+
+
 def analyse_runs(runs_with_records: Iterable, ship: Ship, condition=None, *,
                  n_harmonics: int = DEFAULT_HARMONICS, method: str = "auto",
                  prefer_measured: bool = True, yaw_mechanism: str = "ideal",
@@ -166,8 +307,8 @@ def analyse_runs(runs_with_records: Iterable, ship: Ship, condition=None, *,
                  warn: bool = True, results: Iterable[RunResult] = (),
                  third_harmonic: str = "auto", drift_max: float | None = None,
                  rudder_max: float | None = None, yaw_rate_max: float | None = None,
-                 force_offset=None, steady_order: int = 0, steady_speed_order: int = 2
-                 ) -> DerivativeTable:
+                 force_offset=None, steady_order: int = 0, steady_speed_order: int = 2,
+                 workers: int | None = 1) -> DerivativeTable:
     """Derivatives of a campaign from its runs and records (and summary-table rows).
 
     Parameters
@@ -218,6 +359,14 @@ def analyse_runs(runs_with_records: Iterable, ship: Ship, condition=None, *,
         ``force_offset(prep)`` changes a prepared run's forces in place before its fits, e.g.
         to take a base model's rudder and propeller out
         (:class:`pmmkit.model_building.appendages.AppendageForces`).
+    workers : int or None
+        Processes that analyse the runs of a list (or tuple) of (run, record) pairs, each run
+        on its own, before their combination here: 1 (default) in this process; N > 1 in N
+        forked processes that see the records as this process' own memory and send back
+        only the run results; None: :func:`analysis_workers` (``PMMKIT_WORKERS``, else one per
+        core for campaigns large enough). The results are the same numbers whatever the
+        count; where processes cannot be forked (Windows, macOS) the runs are analysed here.
+        A lazy iterator of pairs is analysed here.
 
     Returns
     -------
@@ -239,7 +388,10 @@ def analyse_runs(runs_with_records: Iterable, ship: Ship, condition=None, *,
                 force_offset=force_offset)
     range_limits(drift_max, rudder_max, yaw_rate_max)  # checked before any run is read
     given = list(results)
-    each = _analyse_each(runs_with_records, ship, condition, opts)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise InputError(f"workers must be an integer >= 1 or None, got {workers!r}")
+    each = _analyse_each(runs_with_records, ship, condition, opts, workers)
     if not each and not given:
         raise InputError("no runs to analyse")
     for _, _, msgs, _ in each:

@@ -23,7 +23,7 @@ import pandas as pd
 from pmmkit._json import json_ready
 from pmmkit._provenance import run_info
 from pmmkit.campaign.file import Campaign, load_campaign
-from pmmkit.derivatives.analysis import analyse_runs
+from pmmkit.derivatives.analysis import analyse_runs, analysis_workers
 from pmmkit.derivatives.files import to_json
 from pmmkit.derivatives.matrix_checks import MatrixChecks, check_matrix
 from pmmkit.derivatives.plausibility import Plausibility, check_table, column_sources
@@ -279,7 +279,8 @@ class CampaignAnalysis:
 
 def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | None = None,
                      progress: Callable[[str], None] | None = None,
-                     force_offset=None, budget: bool = True) -> CampaignAnalysis:
+                     force_offset=None, budget: bool = True,
+                     workers: int | None = 1) -> CampaignAnalysis:
     """Load and analyse every run of a campaign.
 
     Parameters
@@ -299,6 +300,11 @@ def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | No
         With a campaign ``[uncertainty]`` table: the type B budget of every derivative
         (:func:`pmmkit.derivatives.type_b.type_b_budget`, ``results.budget``; it analyses the
         campaign again for every source). False: statistical only.
+    workers : int or None
+        Processes that analyse the runs (:func:`pmmkit.derivatives.analyse_runs`); None:
+        :func:`pmmkit.derivatives.analysis.analysis_workers`. With more than one, every record
+        is loaded first and the runs are then analysed in forked processes; with one, each run
+        is analysed on a thread while the next file is parsed.
 
     Returns
     -------
@@ -330,11 +336,17 @@ def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | No
                 progress(run.label)
             yield run, rec
 
+    n = len(campaign.runs)
+    if workers is None:
+        workers = analysis_workers(n)
+    # worker processes see the records that exist when they are forked: all of them, loaded
+    # first (the parser is on both cores anyway); one process overlaps loads and analysis
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PmmkitWarning)
-        results = analyse_runs(loaded(), campaign.ship, campaign.condition, results=rows,
+        pairs = list(loaded()) if min(workers, n) > 1 else loaded()
+        results = analyse_runs(pairs, campaign.ship, campaign.condition, results=rows,
                                force_offset=None if force_offset is None
-                               else force_offset.subtract_record, **opts)
+                               else force_offset.subtract_record, workers=workers, **opts)
     msgs = [str(w.message) for w in caught if issubclass(w.category, PmmkitWarning)]
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)

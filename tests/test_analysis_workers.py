@@ -1,0 +1,179 @@
+"""Runs analysed in forked worker processes (pmmkit.derivatives.analysis, ``workers=``): the
+same numbers, warnings and errors as in one process, and no process left behind."""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import warnings
+from pathlib import Path
+
+import pytest
+
+from pmmkit.derivatives import analyse_runs
+from pmmkit.derivatives import analysis as A
+from pmmkit.errors import InputError, PmmkitWarning
+
+pytestmark = pytest.mark.skipif(not A._fork_is_safe(), reason="worker processes need fork")
+
+
+@pytest.fixture(scope="module")
+def campaign():
+    from tests._snapshot import synthetic_campaign
+
+    return synthetic_campaign()
+
+
+def _children() -> list[int]:
+    """Live or zombie child processes of this process (Linux /proc)."""
+    me, out = os.getpid(), []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
+            except OSError:
+                continue
+            if int(fields[1]) == me:
+                out.append(int(d.name))
+    return out
+
+
+def _tables(res):
+    cov = res.covariance()
+    return res.to_frame().to_csv(), cov.keys, cov.matrix.tobytes()
+
+
+@pytest.mark.slow
+def test_workers_give_the_same_numbers(campaign):
+    from tests._snapshot import numbers
+
+    pairs, ship, cond = campaign
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        for method in ("auto", "fourier"):  # time-domain yaw-drift rows; re-prepared runs
+            one = analyse_runs(pairs, ship, cond, method=method, warn=False)
+            two = analyse_runs(pairs, ship, cond, method=method, warn=False, workers=2)
+            assert numbers(one) == numbers(two)
+            assert _tables(one) == _tables(two)
+            assert [r.notes for r in one.runs] == [r.notes for r in two.runs]
+    assert _children() == []
+
+
+def _offset_that(action):
+    """A force_offset calling ``action(label)`` for every prepared run (in the worker)."""
+    def offset(prep):
+        action(prep.label)
+    return offset
+
+
+def test_worker_warnings_reach_the_caller_in_run_order(campaign):
+    pairs, ship, cond = campaign
+    pairs = pairs[:6]
+
+    def say(label):
+        warnings.warn(f"prepared {label}", PmmkitWarning, stacklevel=2)
+
+    got = {}
+    for n in (1, 2):
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            analyse_runs(pairs, ship, cond, warn=False, workers=n,
+                         force_offset=_offset_that(say))
+        got[n] = [(w.category, str(w.message)) for w in caught]
+    assert [m for _, m in got[1] if m.startswith("prepared")] == [
+        f"prepared {run.label}" for run, _ in pairs]
+    assert got[1] == got[2]
+    assert _children() == []
+
+
+class _Unpicklable(InputError):
+    """An error that cannot travel back from a worker (its constructor takes two arguments)."""
+
+    def __init__(self, label, why):
+        super().__init__(f"{label}: {why}")
+
+
+@pytest.mark.parametrize("error", [InputError, _Unpicklable])
+def test_the_first_failing_run_in_order_raises(campaign, error):
+    pairs, ship, cond = campaign
+    pairs = pairs[:8]
+    bad = {pairs[3][0].label, pairs[6][0].label}
+
+    def fail(label):
+        if label in bad:
+            raise (error(f"run {label} refused") if error is InputError
+                   else error(label, "refused"))
+
+    for n in (1, 2):
+        with pytest.raises(error, match=pairs[3][0].label):
+            analyse_runs(pairs, ship, cond, warn=False, workers=n,
+                         force_offset=_offset_that(fail))
+    assert _children() == []
+
+
+def test_a_worker_that_dies_is_replaced_by_this_process(campaign):
+    from tests._snapshot import numbers
+
+    pairs, ship, cond = campaign
+    pairs = pairs[:6]
+    parent = os.getpid()
+
+    def die(label):
+        if label == pairs[2][0].label and os.getpid() != parent:
+            os._exit(3)  # (a worker killed, e.g. by the out-of-memory killer)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        one = analyse_runs(pairs, ship, cond, warn=False)
+        two = analyse_runs(pairs, ship, cond, warn=False, workers=2,
+                           force_offset=_offset_that(die))
+    assert numbers(one) == numbers(two)
+    assert _children() == []
+
+
+def test_worker_count(monkeypatch):
+    monkeypatch.delenv("PMMKIT_WORKERS", raising=False)
+    monkeypatch.setattr(A, "_usable_cores", lambda: 2)
+    assert A.analysis_workers(100, 10**7) == 2
+    assert A.analysis_workers(2 * A.MIN_RUNS_PER_WORKER - 1, 10**7) == 1  # few runs
+    assert A.analysis_workers(100, A.MIN_SAMPLES_FOR_WORKERS - 1) == 1  # short records
+    monkeypatch.setattr(A, "_usable_cores", lambda: 1)
+    assert A.analysis_workers(100, 10**7) == 1  # one core
+    monkeypatch.setenv("PMMKIT_WORKERS", "3")
+    assert A.analysis_workers(100) == 3
+    assert A.analysis_workers(2) == 2  # no more workers than runs
+    monkeypatch.setenv("PMMKIT_WORKERS", "auto")
+    assert A.analysis_workers(100, 10**7) == 1
+    monkeypatch.setattr(A, "_fork_is_safe", lambda: False)
+    monkeypatch.setenv("PMMKIT_WORKERS", "4")
+    assert A.analysis_workers(100) == 1  # no fork: this process
+    for bad in ("two", "0", "-1"):
+        monkeypatch.setenv("PMMKIT_WORKERS", bad)
+        with pytest.raises(InputError, match="PMMKIT_WORKERS"):
+            A.analysis_workers(100)
+
+
+def test_bad_workers_argument_is_an_input_error(campaign):
+    pairs, ship, cond = campaign
+    for bad in (0, 1.5, "2", True):
+        with pytest.raises(InputError, match="workers"):
+            analyse_runs(pairs[:2], ship, cond, workers=bad)
+
+
+def test_pool_uses_fork_and_leaves_no_children(campaign, monkeypatch):
+    # the records reach the workers as inherited memory: the pool must fork, whatever the
+    # platform's default start method
+    seen = []
+    real = multiprocessing.get_context
+
+    def spy(method=None):
+        seen.append(method)
+        return real(method)
+
+    monkeypatch.setattr(A.multiprocessing, "get_context", spy)
+    pairs, ship, cond = campaign
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        analyse_runs(pairs[:4], ship, cond, warn=False, workers=2)
+    assert seen == ["fork"]
+    assert multiprocessing.active_children() == [] and _children() == []

@@ -134,10 +134,17 @@ def test_a_worker_that_dies_is_replaced_by_this_process(campaign):
 def test_worker_count(monkeypatch):
     monkeypatch.delenv("PMMKIT_WORKERS", raising=False)
     monkeypatch.setattr(A, "_usable_cores", lambda: 2)
+    monkeypatch.setattr(A.os, "getloadavg", lambda: (0.2, 0.2, 0.2))
     assert A.analysis_workers(100, 10**7) == 2
+    assert A.analysis_workers(100) == 2
     assert A.analysis_workers(2 * A.MIN_RUNS_PER_WORKER - 1, 10**7) == 1  # few runs
-    assert A.analysis_workers(100, A.MIN_SAMPLES_FOR_WORKERS - 1) == 1  # short records
+    assert A.analysis_workers(100, A.MIN_SAMPLES_FOR_WORKERS - 1) == 1  # little to fit
+    monkeypatch.setattr(A.os, "getloadavg", lambda: (1.1, 1.0, 1.0))
+    assert A.analysis_workers(100, 10**7) == 1  # the other core busy
+    monkeypatch.setattr(A, "_usable_cores", lambda: 8)
+    assert A.analysis_workers(100, 10**7) == 7
     monkeypatch.setattr(A, "_usable_cores", lambda: 1)
+    monkeypatch.setattr(A.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
     assert A.analysis_workers(100, 10**7) == 1  # one core
     monkeypatch.setenv("PMMKIT_WORKERS", "3")
     assert A.analysis_workers(100) == 3
@@ -151,6 +158,16 @@ def test_worker_count(monkeypatch):
         monkeypatch.setenv("PMMKIT_WORKERS", bad)
         with pytest.raises(InputError, match="PMMKIT_WORKERS"):
             A.analysis_workers(100)
+
+
+def test_time_domain_samples_count_only_measured_motion_pmm_runs(campaign):
+    pairs, _, _ = campaign
+    expect = sum(rec.n_samples for run, rec in pairs
+                 if run.kind != "static_drift" and "psi" in rec.channels or "y" in rec.channels)
+    assert expect > 0
+    assert A._time_domain_samples(pairs, {"prefer_measured": True}) == expect
+    assert A._time_domain_samples(pairs, {"prefer_measured": False}) == 0
+    assert A._time_domain_samples(pairs, {"method": "fourier"}) == 0
 
 
 def test_bad_workers_argument_is_an_input_error(campaign):
@@ -177,3 +194,27 @@ def test_pool_uses_fork_and_leaves_no_children(campaign, monkeypatch):
         analyse_runs(pairs[:4], ship, cond, warn=False, workers=2)
     assert seen == ["fork"]
     assert multiprocessing.active_children() == [] and _children() == []
+
+
+@pytest.mark.slow
+def test_cli_workers_write_the_same_files(tmp_path):
+    from pmmkit.cli import main
+    from pmmkit.datasets import dataset_path
+
+    toml = str(dataset_path("campaigns/s175_deep_calm/campaign.toml"))
+    out = {}
+    for n in ("1", "2"):
+        d = tmp_path / n
+        assert main(["analyze", toml, "--out", str(d), "--no-plots", "-q",
+                     "--workers", n]) == 0
+        out[n] = {p.name: p.read_bytes() for p in d.iterdir()
+                  if p.suffix in (".csv", ".md", ".tex")}
+    assert out["1"] == out["2"] and "derivatives.csv" in out["1"]
+    assert _children() == []
+
+
+def test_cli_workers_must_be_positive(capsys):
+    from pmmkit.cli import main
+
+    assert main(["analyze", "x.toml", "--out", "o", "--workers", "0"]) == 2
+    assert "--workers" in capsys.readouterr().err

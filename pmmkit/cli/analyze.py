@@ -39,6 +39,19 @@ def _harmonics(text: str) -> int:
     return n
 
 
+def _workers(text: str) -> int:
+    """--workers: an integer >= 1."""
+    import argparse
+
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"must be 1 or more, got {n}")
+    return n
+
+
 def register(subparsers) -> None:
     """Add the ``analyze`` sub-command."""
     p = subparsers.add_parser(
@@ -100,6 +113,10 @@ def register(subparsers) -> None:
                         "(docs/model_building.md)")
     p.add_argument("--steady-speed-order", type=int, choices=range(0, 4), metavar="J",
                    help="highest power of du' in it (0-3, default 2)")
+    p.add_argument("--workers", type=_workers, metavar="N",
+                   help="processes that analyse the runs (1: this one only); default: "
+                        "PMMKIT_WORKERS, else one per idle core when the campaign has enough "
+                        "PMM runs with measured motion (the same numbers either way)")
     p.add_argument("--xlsx", action="store_true",
                    help="also write DIR/derivatives.xlsx: one sheet per table (derivatives, "
                         "covariance, covariance_combined when there is a bias budget), a "
@@ -154,7 +171,7 @@ def _run(args) -> int:
             + (0 if args.no_plots else STEP_COSTS["plot"] * (pmm + kinds)))
     preload = None if args.no_plots else preload_plots()
     with Progress(cost, "analyse", quiet=args.quiet, verbose=args.verbose) as progress:
-        analysis = analyse_campaign(campaign, overrides=overrides,
+        analysis = analyse_campaign(campaign, overrides=overrides, workers=args.workers,
                                     progress=lambda lab: progress(f"loaded {lab}",
                                                                   STEP_COSTS["run"]))
         with atomic_directory(args.out) as tmp:

@@ -16,7 +16,7 @@ from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
 from pmmkit.campaign.file import Condition
-from pmmkit.captive.kinematics import KINDS, PERIODIC_KINDS
+from pmmkit.captive.kinematics import KINDS, PERIODIC_KINDS, motion_channels_present
 from pmmkit.conventions import parse_name
 from pmmkit.derivatives.pmm import (THIRD_HARMONIC_MODES, analyse_pmm_run, combine_pure_sway,
                                     combine_pure_yaw, combine_yaw_drift)
@@ -139,8 +139,12 @@ def analysis_threads() -> int:
 #: Fewest runs per worker process in the automatic choice: below it a pool's start (a fork of
 #: the caller per worker, ~10-30 ms) and the results' way back are not won back.
 MIN_RUNS_PER_WORKER = 4
-#: Fewest samples (all records) in the automatic choice, for the same reason.
-MIN_SAMPLES_FOR_WORKERS = 200_000
+#: Fewest samples of PMM runs fitted to their measured motion (the time-domain fits, ~4x the
+#: cost of a nominal-motion run) in the automatic choice. Measured on two cores (2026-12-24,
+#: benchmarks/results_analyze.md): 100 runs x 1e5 samples, 80 of them PMM runs with measured
+#: motion, analysed in 0.78x the serial wall time by two workers with the second core free;
+#: the nominal analysis of the same runs (~4x cheaper per run) gained nothing.
+MIN_SAMPLES_FOR_WORKERS = 2_000_000
 
 
 def _fork_is_safe() -> bool:
@@ -156,6 +160,16 @@ def _usable_cores() -> int:
     return os.cpu_count() or 1
 
 
+def _idle_cores(cores: int) -> int:
+    """Cores not taken by other jobs, from the 1-minute load average (all of them where the
+    system does not tell)."""
+    try:
+        load = os.getloadavg()[0]
+    except (AttributeError, OSError):
+        return cores
+    return min(cores, max(1, int(cores - load + 0.5)))
+
+
 def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) -> int:
     """Processes that analyse a campaign's records at once (1: in this process).
 
@@ -164,13 +178,15 @@ def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) ->
     n_runs : int, optional
         Record runs to analyse; no more workers than runs.
     n_samples : int, optional
-        Samples of all their records together.
+        Samples of the PMM runs among them that are fitted to their measured motion (the
+        costly time-domain fits); None: not known (not a reason to stay in one process).
 
     Returns
     -------
     int
         The environment variable ``PMMKIT_WORKERS`` when it is an integer (``1``: no worker
-        processes), else (unset or ``auto``) one worker per usable core when there are at least
+        processes), else (unset or ``auto``) one worker per idle core (the usable cores less
+        the 1-minute load average, rounded) when there are at least
         :data:`MIN_RUNS_PER_WORKER` runs per worker and :data:`MIN_SAMPLES_FOR_WORKERS`
         samples, else 1. Always 1 where processes cannot be forked (Windows, macOS).
 
@@ -188,7 +204,9 @@ def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) ->
         if n < 1:
             raise InputError(f"PMMKIT_WORKERS must be an integer >= 1 or 'auto', got {env!r}")
     else:
-        n = _usable_cores()
+        # the second core pays only when it is free: on a busy machine two workers and the
+        # other jobs share one core (measured: 1.25x the serial wall time)
+        n = _idle_cores(_usable_cores())
         if n_runs is not None:
             n = min(n, n_runs // MIN_RUNS_PER_WORKER)
         if n_samples is not None and n_samples < MIN_SAMPLES_FOR_WORKERS:
@@ -196,6 +214,19 @@ def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) ->
     if n_runs is not None:
         n = min(n, n_runs)
     return max(1, n) if _fork_is_safe() else 1
+
+
+def _time_domain_samples(pairs: Sequence, opts: dict) -> int:
+    """Samples of the PMM runs of ``pairs`` that are fitted to their measured motion."""
+    if not opts.get("prefer_measured", True) or opts.get("method") == "fourier":
+        return 0
+    n = 0
+    for run, rec in pairs:
+        chans = getattr(rec, "channels", None)
+        if getattr(run, "kind", None) in PERIODIC_KINDS and chans is not None \
+                and motion_channels_present(run.kind, chans):
+            n += _n_samples(rec)
+    return n
 
 
 def _analyse_each(runs_with_records: Iterable, ship: Ship, condition, opts: dict,
@@ -213,7 +244,7 @@ def _analyse_each(runs_with_records: Iterable, ship: Ship, condition, opts: dict
     if not lazy and len(runs_with_records) > 1:
         if workers is None:
             workers = analysis_workers(len(runs_with_records),
-                                       sum(_n_samples(rec) for _, rec in runs_with_records))
+                                       _time_domain_samples(runs_with_records, opts))
         elif not _fork_is_safe():
             workers = 1
         if min(workers, len(runs_with_records)) > 1:

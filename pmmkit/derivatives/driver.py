@@ -280,7 +280,7 @@ class CampaignAnalysis:
 def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | None = None,
                      progress: Callable[[str], None] | None = None,
                      force_offset=None, budget: bool = True,
-                     workers: int | None = 1) -> CampaignAnalysis:
+                     workers: int | None = None) -> CampaignAnalysis:
     """Load and analyse every run of a campaign.
 
     Parameters
@@ -301,10 +301,12 @@ def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | No
         (:func:`pmmkit.derivatives.type_b.type_b_budget`, ``results.budget``; it analyses the
         campaign again for every source). False: statistical only.
     workers : int or None
-        Processes that analyse the runs (:func:`pmmkit.derivatives.analyse_runs`); None:
-        :func:`pmmkit.derivatives.analysis.analysis_workers`. With more than one, every record
-        is loaded first and the runs are then analysed in forked processes; with one, each run
-        is analysed on a thread while the next file is parsed.
+        Processes that analyse the runs (:func:`pmmkit.derivatives.analyse_runs`); None
+        (default): :func:`pmmkit.derivatives.analysis.analysis_workers` (``PMMKIT_WORKERS``;
+        by default one per idle core for campaigns with enough PMM runs fitted to their
+        measured motion, else 1). With more than one, every record is loaded first and the
+        runs are then analysed in forked processes; with one, each run is analysed on a
+        thread while the next file is parsed. The same numbers whatever the count.
 
     Returns
     -------
@@ -336,14 +338,17 @@ def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | No
                 progress(run.label)
             yield run, rec
 
-    n = len(campaign.runs)
-    if workers is None:
-        workers = analysis_workers(n)
     # worker processes see the records that exist when they are forked: all of them, loaded
-    # first (the parser is on both cores anyway); one process overlaps loads and analysis
+    # first (the parser is on both cores anyway); in one process loads and analysis overlap.
+    # None: loaded first when workers may pay (analyse_runs then decides on the records)
+    n = len(campaign.runs)
+    preload = min(analysis_workers(n) if workers is None else workers, n) > 1
+    if workers is None and not (opts.get("prefer_measured", True)
+                                and opts.get("method", "auto") != "fourier"):
+        preload = False  # (nominal motion: the workers would not pay)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PmmkitWarning)
-        pairs = list(loaded()) if min(workers, n) > 1 else loaded()
+        pairs = list(loaded()) if preload else loaded()
         results = analyse_runs(pairs, campaign.ship, campaign.condition, results=rows,
                                force_offset=None if force_offset is None
                                else force_offset.subtract_record, workers=workers, **opts)

@@ -284,7 +284,8 @@ def _quiet_warnings():
     return ctx
 
 
-def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dict:
+def time_layout(toml: str, layout: str, variants: list[str], repeat: int,
+                workers: int = 1) -> dict:
     from pmmkit.campaign import load_campaign
     from pmmkit.cli import main as cli_main
     from pmmkit.derivatives import analyse_runs
@@ -315,12 +316,15 @@ def time_layout(toml: str, layout: str, variants: list[str], repeat: int) -> dic
             # the analysis alternated with pandas' parse: their ratio from the same minutes
             (t_pd, t_an), _ = best_alternating(
                 [lambda: pandas_pyarrow(files, layout),
-                 lambda: analyse_runs(pairs, camp.ship, camp.condition, **opts)], repeat)
+                 lambda: analyse_runs(pairs, camp.ship, camp.condition, workers=workers,
+                                      **opts)], repeat)
             # loads + analysis alternated with loads alone: the ratio (a) from the same minutes
             (t_full, t_pair), _ = best_alternating(
-                [lambda: analyse_campaign(load_campaign(toml), overrides=ov), loads], repeat)
+                [lambda: analyse_campaign(load_campaign(toml), overrides=ov, workers=workers),
+                 loads], repeat)
             outdir = Path(tempfile.mkdtemp(prefix="pmmkit-bench-")) / "out"
-            argv = ["analyze", toml, "--out", str(outdir), "--no-plots", "--quiet"]
+            argv = ["analyze", toml, "--out", str(outdir), "--no-plots", "--quiet",
+                    "--workers", str(workers)]
             if v == "nominal":
                 argv.append("--nominal-motion")
 
@@ -380,7 +384,7 @@ def memory_child(toml: str, variant: str, mode: str) -> None:
     warnings.simplefilter("ignore")
     if mode == "tracemalloc":
         tracemalloc.start()
-    res = analyse_campaign(load_campaign(toml), overrides=ov)
+    res = analyse_campaign(load_campaign(toml), overrides=ov, workers=1)
     peak = tracemalloc.get_traced_memory()[1] if mode == "tracemalloc" else None
     hwm = _status_kb("VmHWM") if reset else None
     rss1 = hwm if hwm is not None else resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
@@ -450,6 +454,139 @@ def ab_analysis(toml: str, variant: str, trees: dict[str, str], rounds: int,
     first = next(iter(trees))
     return {"times": per, "ratios": {k: [b / a for a, b in zip(per[first], v)]
                                      for k, v in per.items()}}
+
+
+# ---------------------------------------------------------------------------------------
+# worker processes against one process: the same records, alternated in one process
+def _cpu_all() -> float:
+    """CPU time of this process and of its reaped children (user + system), s."""
+    import resource
+
+    a, b = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
+
+def _pss_tree_kb() -> int:
+    """Proportional set size of this process plus its children (kB, Linux): shared pages
+    (the records the forked workers inherit) counted once."""
+    me = os.getpid()
+    total = 0
+    for d in Path("/proc").iterdir():
+        if not d.name.isdigit():
+            continue
+        with contextlib.suppress(OSError, ValueError, IndexError):
+            if int(d.name) != me:
+                if int((d / "stat").read_text().rsplit(")", 1)[1].split()[1]) != me:
+                    continue
+            for line in (d / "smaps_rollup").read_text().splitlines():
+                if line.startswith("Pss:"):
+                    total += int(line.split()[1])
+                    break
+    return total
+
+
+class _PeakPss:
+    """The peak of :func:`_pss_tree_kb` sampled every 50 ms on a thread (the analysis'
+    memory with its workers)."""
+
+    def __enter__(self):
+        import threading
+
+        self.base = _pss_tree_kb()
+        self.peak = self.base
+        self._stop = threading.Event()
+
+        def poll():
+            while not self._stop.wait(0.05):
+                self.peak = max(self.peak, _pss_tree_kb())
+
+        self._thread = threading.Thread(target=poll, daemon=True)
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc):
+        self._stop.set()
+        self._thread.join()
+        self.peak = max(self.peak, _pss_tree_kb())
+
+
+def workers_ab(toml: str, variant: str, rounds: int, workers: int) -> dict:
+    """``analyse_runs`` on loaded records and ``analyse_campaign`` (loads + analysis), each
+    with 1 and with ``workers`` processes, alternated in this process (1, N, 1, N ...):
+    per call the wall time, the CPU time of this process and its workers, the peak PSS
+    growth of both (sampled). The numbers of both are checked equal."""
+    from pmmkit.campaign import load_campaign
+    from pmmkit.derivatives import analyse_runs
+    from pmmkit.derivatives.driver import analyse_campaign, analysis_options
+
+    camp = load_campaign(toml)
+    ov = {"prefer_measured": False} if variant == "nominal" else {}
+    opts = analysis_options(camp, ov)
+    out: dict = {"runs": {1: [], workers: []}, "campaign": {1: [], workers: []},
+                 "load": [], "loadavg": []}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pairs = [(r, r.load()) for r in camp.runs]
+        out["record_bytes"] = record_bytes([rec for _, rec in pairs])
+        first = {}
+        for _ in range(rounds):
+            for n in (1, workers):
+                t0, c0 = time.perf_counter(), _cpu_all()
+                res = analyse_runs(pairs, camp.ship, camp.condition, workers=n, **opts)
+                out["runs"][n].append((time.perf_counter() - t0, _cpu_all() - c0))
+                frame = res.to_frame().to_csv()
+                assert first.setdefault("frame", frame) == frame, "workers changed a number"
+                del res
+        out["pss_growth"] = {}
+        for n in (1, workers):  # (apart: reading /proc costs CPU)
+            with _PeakPss() as mem:
+                analyse_runs(pairs, camp.ship, camp.condition, workers=n, **opts)
+            out["pss_growth"][n] = (mem.peak - mem.base) * 1024
+        del pairs
+        for _ in range(rounds):
+            t0, c0 = time.perf_counter(), _cpu_all()
+            c = load_campaign(toml)
+            [r.load() for r in c.runs]
+            out["load"].append((time.perf_counter() - t0, _cpu_all() - c0))
+            del c
+            for n in (1, workers):
+                t0, c0 = time.perf_counter(), _cpu_all()
+                analyse_campaign(load_campaign(toml), overrides=ov, workers=n, budget=False)
+                out["campaign"][n].append((time.perf_counter() - t0, _cpu_all() - c0))
+            out["loadavg"].append(os.getloadavg()[0])
+    return out
+
+
+def workers_report(wab: dict, workers: int, rounds: int) -> str:
+    lines = ["", f"Worker processes (`workers={workers}`) against one process (`workers=1`), "
+                 f"the same records, alternated {rounds} rounds in one process; load average "
+                 "(1 min) during the rounds: "
+                 + ", ".join(f"{v}: {min(r['loadavg']):.1f}-{max(r['loadavg']):.1f}"
+                             for v, r in wab.items())
+                 + ". CPU: this process and its workers. Medians of the rounds and of the "
+                 "per-round ratios (N / 1). Memory: peak PSS growth of the process and its "
+                 "workers (sampled every 50 ms, in calls of their own) over the records' size.", "",
+             "| motion | what | wall 1 s | wall N s | wall N/1 | CPU 1 s | CPU N s | CPU N/1 | "
+             "(load+analysis)/load 1 | (load+analysis)/load N | PSS growth / records 1 | "
+             "PSS growth / records N |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for v, r in wab.items():
+        for what in ("runs", "campaign"):
+            a, b = r[what][1], r[what][workers]
+            med = lambda xs, i: float(np.median([x[i] for x in xs]))  # noqa: E731
+            ratio = lambda i: float(np.median([y[i] / x[i] for x, y in zip(a, b)]))  # noqa: E731
+            if what == "campaign":
+                la = [x[0] / ld[0] for x, ld in zip(a, r["load"])]
+                lb = [x[0] / ld[0] for x, ld in zip(b, r["load"])]
+                extra = f"{np.median(la):.2f} | {np.median(lb):.2f} | - | -"
+                name = "analyse_campaign (loads + analysis)"
+            else:
+                rb, pss = r["record_bytes"], r["pss_growth"]
+                extra = f"- | - | {pss[1] / rb:.2f} | {pss[workers] / rb:.2f}"
+                name = "analyse_runs (loaded records)"
+            lines.append(f"| {v} | {name} | {med(a, 0):.2f} | {med(b, 0):.2f} | {ratio(0):.2f} | "
+                         f"{med(a, 1):.2f} | {med(b, 1):.2f} | {ratio(1):.2f} | {extra} |")
+    return "\n".join(lines) + "\n"
 
 
 def _commit(tree: str) -> str:
@@ -588,6 +725,10 @@ def main(argv=None) -> int:
                          "the first the baseline), alternated subprocesses")
     ap.add_argument("--ab-only", action="store_true", help="only the A/B (with --ab)")
     ap.add_argument("--ab-rounds", type=int, default=5)
+    ap.add_argument("--workers", type=int, default=1,
+                    help="worker processes of the timed analyses (default 1: in-process)")
+    ap.add_argument("--workers-ab", type=int, metavar="N",
+                    help="only: N worker processes against one, alternated")
     ap.add_argument("--_memory", nargs=3, help=argparse.SUPPRESS)
     ap.add_argument("--_analysis", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
@@ -606,6 +747,13 @@ def main(argv=None) -> int:
     tomls = generate(work, args.runs, args.samples, args.waves, force=args.regenerate)
     print(f"campaign in {work} ({time.perf_counter() - t0:.1f} s)", flush=True)
     results, mem, ab = [], {}, {}
+    if args.workers_ab:
+        wab = {}
+        for v in ("measured", "nominal"):
+            wab[v] = workers_ab(tomls["csv"], v, args.ab_rounds, args.workers_ab)
+            print("workers", v, json.dumps(wab[v], default=str), flush=True)
+        print(workers_report(wab, args.workers_ab, args.ab_rounds))
+        return 0
     if args.ab:
         # the first tree is the baseline; each tree named by its commit
         olds = [str(Path(a).resolve()) for a in args.ab.split(",")]
@@ -620,7 +768,7 @@ def main(argv=None) -> int:
             return 0
     for layout in args.layouts.split(","):
         variants = ["measured", "nominal"] if layout == "csv" else ["nominal"]
-        r = time_layout(tomls[layout], layout, variants, args.repeat)
+        r = time_layout(tomls[layout], layout, variants, args.repeat, args.workers)
         results.append(r)
         print(json.dumps(r), flush=True)
         if not args.no_memory:

@@ -119,6 +119,24 @@ def test_blocked_products_equal_numpy():
         assert _rel(G[k], R[:, s] @ (R[:, s] * w[s]).T) < 1e-13
 
 
+def test_scaled_slice_grams_are_those_of_the_scaled_copy():
+    from pmmkit.fitting._rows import slice_grams_t_scaled
+
+    rng = np.random.default_rng(8)
+    for k, n in ((25, 30001), (13, 9000), (4, 1000)):
+        R = rng.normal(size=(k, n))
+        w = rng.uniform(size=n)
+        speed = rng.uniform(0.9, 1.1, size=n)
+        scale = {i: speed ** (1 + i % 3) for i in range(0, k, 2)}
+        X = R.copy()
+        for i, f in scale.items():
+            X[i] *= f
+        b = [0, n // 3, n // 3 + 1, n]
+        for ww in (w, None):
+            np.testing.assert_array_equal(slice_grams_t_scaled(R, scale, ww, b),
+                                          slice_grams_t(X, ww, b))
+
+
 def test_in_place_residuals_are_the_same_numbers():
     rng = np.random.default_rng(6)
     R = rng.normal(size=(6, 30001))

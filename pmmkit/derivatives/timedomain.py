@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from pmmkit.fitting._rows import dot, matmul_cols, slice_grams_t
+from pmmkit.fitting._rows import dot, matmul_cols, slice_grams_t, slice_grams_t_scaled
 from pmmkit.fitting.cyclefit import (COND_LIMIT, CoefficientEstimate, cycle_slices, hac_maxlags,
                              hac_meat_rows, residuals_white, trapezoid_weights)
 from pmmkit.derivatives.regression import CROSS_RUN_COND_LIMIT, fit_links
@@ -129,8 +129,15 @@ class _RunRows:
         self.R, self.speed, self.w, self.slices = base.R, speed, base.w, base.slices
         self.power = {i: k for i, k in enumerate(speed_exponent(nm) for nm in self.names)
                       if k != 0}
-        self.Gk = slice_grams_t(self.take(range(self.R.shape[0])), self.w,
-                                [sl.start for sl in self.slices] + [self.R.shape[1]])
+        # the rows scaled block by block for their Grams (as :meth:`take` scales them), not a
+        # scaled copy of every row
+        powers: dict[int, np.ndarray] = {}
+        for k in self.power.values():
+            if k not in powers:
+                powers[k] = self.speed ** k
+        self.Gk = slice_grams_t_scaled(self.R, {i: powers[k] for i, k in self.power.items()},
+                                       self.w, [sl.start for sl in self.slices]
+                                       + [self.R.shape[1]])
 
     def take(self, rows) -> np.ndarray:
         """The rows ``rows`` (indices) as a new array (p, n), in this normalisation."""
@@ -192,11 +199,18 @@ def _assemble(runs, sel, G_of, b_of):
     b = np.zeros(off)
     for r, o in zip(runs, offs):
         Gl, bl = G_of(r), b_of(r)
-        idx = np.r_[np.asarray(sel, dtype=int), r.p + np.arange(r.q)]
-        gidx = np.r_[np.arange(p), o + np.arange(r.q)]
-        G[np.ix_(gidx, gidx)] += Gl[np.ix_(idx, idx)]
+        idx, gidx = _indices(sel, p, r, o)
+        G[gidx[:, None], gidx] += Gl[idx[:, None], idx]
         b[gidx] += bl[idx]
     return G, b, offs
+
+
+def _indices(sel, p: int, r: "_Run", o: int) -> tuple[np.ndarray, np.ndarray]:
+    """A run's local columns (the selected candidates, then its nuisance) and where they go
+    in the global normal equations (offset ``o`` for its nuisance)."""
+    nuis = np.arange(r.q)
+    return (np.concatenate((np.asarray(sel, dtype=int), r.p + nuis)),
+            np.concatenate((np.arange(p), o + nuis)))
 
 
 def joint_fit(preps: list[PreparedRun], channel: str, *, source: str, method: str,
@@ -227,8 +241,10 @@ def joint_fit(preps: list[PreparedRun], channel: str, *, source: str, method: st
                  total_speed=total_speed) for p in preps]
     labels = tuple(p.label for p in preps)
     names = [n for n, _ in terms]
-    full_G = lambda r: r.Gk.sum(axis=0)  # noqa: E731
-    full_b = lambda r: r.bk.sum(axis=0)  # noqa: E731
+    # every run's whole-record Gram summed over its cycles once (each trial below takes it)
+    sums = {id(r): (r.Gk.sum(axis=0), r.bk.sum(axis=0)) for r in runs}
+    full_G = lambda r: sums[id(r)][0]  # noqa: E731
+    full_b = lambda r: sums[id(r)][1]  # noqa: E731
     sel: list[int] = []
     refused: list[Refusal] = []
     term_notes: dict[str, list[str]] = {}
@@ -261,14 +277,13 @@ def joint_fit(preps: list[PreparedRun], channel: str, *, source: str, method: st
     resid_ss = sig_ss = wsum = lag1_ss = 0.0
     n_resid = 0
     for r, o in zip(runs, offs):
-        idx = np.r_[np.asarray(sel, dtype=int), r.p + np.arange(r.q)]
-        gidx = np.r_[np.arange(p), o + np.arange(r.q)]
+        idx, gidx = _indices(sel, p, r, o)
         XT = r.rr.take(r.rows[idx])  # the selected regressor rows (p_l, n)
         y = r.rr.R[r.y_row]  # (a force: the same in both normalisations)
         e = y - matmul_cols(theta[gidx][None, :], XT)[0]
         es = e * np.sqrt(r.w)
         L = hac_maxlags(es)
-        S[np.ix_(gidx, gidx)] += hac_meat_rows(XT, r.w * e, L)
+        S[gidx[:, None], gidx] += hac_meat_rows(XT, r.w * e, L)
         dof_hac += math.floor(1.5 * e.size / L)
         resid_ss += dot(es, es)
         lag1_ss += dot(es[1:], es[:-1])

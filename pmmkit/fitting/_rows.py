@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["dot", "gram_rows", "cross_rows", "slice_grams", "slice_grams_t", "matmul_rows",
+__all__ = ["dot", "gram_rows", "cross_rows", "slice_grams", "slice_grams_t",
+           "slice_grams_t_scaled", "matmul_rows",
            "matmul_cols", "add_matmul_cols", "cols_dot"]
 
 _MNK = 250_000
@@ -95,6 +96,29 @@ def slice_grams_t(R: np.ndarray, w: np.ndarray | None, bounds) -> np.ndarray:
         for c in range(a, b, cols):
             e = min(c + cols, b)
             rc = R[:, c:e]
+            acc += (rc if w is None else rc * w[c:e]) @ rc.T
+    return out
+
+
+def slice_grams_t_scaled(R: np.ndarray, scale: dict, w: np.ndarray | None,
+                         bounds) -> np.ndarray:
+    """:func:`slice_grams_t` of R with its rows ``i`` times ``scale[i]`` (arrays of shape
+    (n,)), the scaled rows made block by block in one small buffer instead of a scaled copy of
+    R (k x n fresh pages): the same products on the same numbers, so the same Grams.
+    """
+    k, n = R.shape
+    cols = _rows_per_block(k)
+    out = np.zeros((len(bounds) - 1, k, k))
+    buf = np.empty((k, cols))
+    for s in range(len(bounds) - 1):
+        a, b = int(bounds[s]), int(bounds[s + 1])
+        acc = out[s]
+        for c in range(a, b, cols):
+            e = min(c + cols, b)
+            rc = buf[:, :e - c]
+            np.copyto(rc, R[:, c:e])
+            for i, f in scale.items():
+                rc[i] *= f[c:e]
             acc += (rc if w is None else rc * w[c:e]) @ rc.T
     return out
 

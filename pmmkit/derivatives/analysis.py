@@ -8,6 +8,7 @@ per (name, source)) and ``to_dict()`` with the per-run fit details.
 
 from __future__ import annotations
 
+import gc
 import multiprocessing
 import os
 import sys
@@ -280,6 +281,9 @@ _REPREPARE = "reprepare"  # a _Reprepare marker: rebuilt by the caller around it
 def _worker_start(job: tuple) -> None:
     global _WORKER_JOB
     _WORKER_JOB = job
+    # the inherited objects out of the collector's sight: its passes then neither walk them
+    # nor write their headers (which would copy their pages from the caller's)
+    gc.freeze()
 
 
 def _worker_analyse(i: int) -> tuple:
@@ -292,8 +296,15 @@ def _worker_analyse(i: int) -> tuple:
         keep, res, msgs, dead = _analyse_one(run, rec, ship, condition, opts)
     if isinstance(keep, _Reprepare):
         keep = _REPREPARE  # (pickled it would carry the whole record back)
-    return keep, res, msgs, dead, [(w.message, w.category, w.filename, w.lineno)
-                                   for w in caught]
+    out = keep, res, msgs, dead, [(w.message, w.category, w.filename, w.lineno)
+                                  for w in caught]
+    del keep, res
+    # a reference cycle left by a run would hold its arrays until the collector's oldest
+    # generation runs, rarely in a worker (a Motion and its prime states did: +2-5 MB a run
+    # piled up in each worker, measured); collected here (~1 ms: the inherited objects are
+    # frozen)
+    gc.collect()
+    return out
 
 
 def _analyse_in_processes(pairs: Sequence, ship: Ship, condition, opts: dict,

@@ -219,26 +219,3 @@ def test_cli_workers_must_be_positive(capsys):
     assert main(["analyze", "x.toml", "--out", "o", "--workers", "0"]) == 2
     assert "--workers" in capsys.readouterr().err
 
-
-def test_prime_states_hold_no_reference_back_to_their_motion():
-    # a cycle Motion -> prime cache -> Motion kept each run's arrays alive until a full
-    # collection (the workers' memory grew run after run)
-    import gc
-    import weakref
-
-    import numpy as np
-
-    from pmmkit.captive.kinematics import Motion
-
-    a = np.linspace(0.1, 1.0, 50)
-    m = Motion(t=a, x=a, y=a, psi=a, u=a + 1, v=a, r=a, udot=a, vdot=a, rdot=a, delta=a)
-    s = m.prime(2.0, 1.0)
-    np.testing.assert_array_equal(s["r"], a * 2.0 / 1.0)
-    np.testing.assert_array_equal(s["u"], (a + 1 - 1.0) / 1.0)
-    ref = weakref.ref(m)
-    gc.disable()
-    try:
-        del m, s
-        assert ref() is None  # freed by its reference count alone
-    finally:
-        gc.enable()

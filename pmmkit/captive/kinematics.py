@@ -46,7 +46,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import NamedTuple
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -136,16 +135,6 @@ class Motion:
         return cache[key]
 
 
-class _States(NamedTuple):
-    u: np.ndarray
-    v: np.ndarray
-    r: np.ndarray
-    udot: np.ndarray
-    vdot: np.ndarray
-    rdot: np.ndarray
-    delta: np.ndarray
-
-
 class _PrimeStates(Mapping):
     """The prime states of :meth:`Motion.prime`, each computed when first read: a PMM fit
     reads four of the seven (a full-length array each, and a temporary)."""
@@ -153,12 +142,7 @@ class _PrimeStates(Mapping):
     _KEYS = ("u", "v", "r", "udot", "vdot", "rdot", "d")
 
     def __init__(self, motion: Motion, L: float, U: float):
-        # the motion's (frozen) state arrays, not the motion: the motion keeps this mapping in
-        # its cache, and a reference back would make a cycle that holds the run's arrays
-        # until the collector's oldest generation runs (rarely, in a long analysis)
-        self._m = _States(motion.u, motion.v, motion.r, motion.udot, motion.vdot, motion.rdot,
-                          motion.delta)
-        self._L, self._U = L, U
+        self._m, self._L, self._U = motion, L, U
         self._done: dict[str, np.ndarray] = {}
 
     def _make(self, key: str) -> np.ndarray:

@@ -124,9 +124,11 @@ class _Reprepare:
 def analysis_threads() -> int:
     """Runs analysed at once: 1 unless the environment variable PMMKIT_THREADS says more.
 
-    More threads rarely help: most of a run's analysis is small BLAS products, and a
-    multi-threaded OpenBLAS serialises calls made from several threads (measured on two cores:
-    no gain). Results do not depend on the thread count.
+    More threads rarely help: a run's analysis is many small numpy and BLAS calls with Python
+    between them, which holds the GIL (measured on two cores, also with OpenBLAS held to one
+    thread: 0.8-0.97x the wall time at 1.2-1.45x the CPU time). Worker processes
+    (:func:`analysis_workers`) are the way to more cores. Results do not depend on the thread
+    count.
     """
     env = os.environ.get("PMMKIT_THREADS")
     if env:

@@ -219,3 +219,33 @@ def test_cli_workers_must_be_positive(capsys):
     assert main(["analyze", "x.toml", "--out", "o", "--workers", "0"]) == 2
     assert "--workers" in capsys.readouterr().err
 
+
+
+def test_analyse_campaign_takes_the_workers_the_environment_sets(monkeypatch):
+    from pmmkit.datasets import dataset_path
+    from pmmkit.derivatives.driver import analyse_campaign
+
+    calls = []
+    real = A._analyse_in_processes
+
+    def spy(pairs, ship, condition, opts, workers):
+        calls.append(workers)
+        return real(pairs, ship, condition, opts, workers)
+
+    monkeypatch.setattr(A, "_analyse_in_processes", spy)
+    toml = dataset_path("campaigns/s175_deep_calm/campaign.toml")
+    nominal = {"prefer_measured": False}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        monkeypatch.setenv("PMMKIT_WORKERS", "2")
+        two = analyse_campaign(toml, overrides=nominal, budget=False)
+        assert calls == [2]  # the variable's count, whatever the motion
+        one = analyse_campaign(toml, overrides=nominal, budget=False, workers=1)
+        assert calls == [2]  # the argument wins
+        monkeypatch.setenv("PMMKIT_WORKERS", "1")
+        analyse_campaign(toml, overrides=nominal, budget=False)
+        monkeypatch.delenv("PMMKIT_WORKERS")
+        analyse_campaign(toml, budget=False)  # automatic: a small campaign stays here
+    assert calls == [2]
+    assert _tables(one.results) == _tables(two.results)
+    assert _children() == []

@@ -36,7 +36,7 @@ from pmmkit.fitting.harmonics import DEFAULT_HARMONICS
 from pmmkit.ship import Ship
 
 __all__ = ["analyse_runs", "analyse_run", "combine_results", "assemble_runs",
-           "analysis_threads", "analysis_workers", "CampaignResults"]
+           "analysis_threads", "analysis_workers", "workers_from_env", "CampaignResults"]
 
 
 #: The 0.1 name of an analysed campaign's table: a :class:`DerivativeTable` (its ``by_kind``,
@@ -173,6 +173,27 @@ def _idle_cores(cores: int) -> int:
     return min(cores, max(1, int(cores - load + 0.5)))
 
 
+def workers_from_env() -> int | None:
+    """The worker count the environment variable ``PMMKIT_WORKERS`` sets: None when it is
+    unset or ``auto``.
+
+    Raises
+    ------
+    InputError
+        Neither an integer >= 1 nor ``auto``.
+    """
+    env = os.environ.get("PMMKIT_WORKERS", "").strip().lower()
+    if not env or env == "auto":
+        return None
+    try:
+        n = int(env)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise InputError(f"PMMKIT_WORKERS must be an integer >= 1 or 'auto', got {env!r}")
+    return n
+
+
 def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) -> int:
     """Processes that analyse a campaign's records at once (1: in this process).
 
@@ -198,15 +219,8 @@ def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) ->
     InputError
         ``PMMKIT_WORKERS`` neither an integer >= 1 nor ``auto``.
     """
-    env = os.environ.get("PMMKIT_WORKERS", "").strip().lower()
-    if env and env != "auto":
-        try:
-            n = int(env)
-        except ValueError:
-            n = 0
-        if n < 1:
-            raise InputError(f"PMMKIT_WORKERS must be an integer >= 1 or 'auto', got {env!r}")
-    else:
+    n = workers_from_env()
+    if n is None:
         # the second core pays only when it is free: on a busy machine two workers and the
         # other jobs share one core (measured: 1.25x the serial wall time)
         n = _idle_cores(_usable_cores())

@@ -23,7 +23,7 @@ import pandas as pd
 from pmmkit._json import json_ready
 from pmmkit._provenance import run_info
 from pmmkit.campaign.file import Campaign, load_campaign
-from pmmkit.derivatives.analysis import analyse_runs, analysis_workers
+from pmmkit.derivatives.analysis import analyse_runs, analysis_workers, workers_from_env
 from pmmkit.derivatives.files import to_json
 from pmmkit.derivatives.matrix_checks import MatrixChecks, check_matrix
 from pmmkit.derivatives.plausibility import Plausibility, check_table, column_sources
@@ -342,10 +342,13 @@ def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | No
     # first (the parser is on both cores anyway); in one process loads and analysis overlap.
     # None: loaded first when workers may pay (analyse_runs then decides on the records)
     n = len(campaign.runs)
-    preload = min(analysis_workers(n) if workers is None else workers, n) > 1
-    if workers is None and not (opts.get("prefer_measured", True)
-                                and opts.get("method", "auto") != "fourier"):
-        preload = False  # (nominal motion: the workers would not pay)
+    if workers is None:
+        workers = workers_from_env()  # (None: the automatic choice)
+    if workers is not None:
+        preload = min(workers, n) > 1
+    else:  # (nominal motion: workers would not pay)
+        preload = (opts.get("prefer_measured", True) and opts.get("method", "auto") != "fourier"
+                   and analysis_workers(n) > 1)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PmmkitWarning)
         pairs = list(loaded()) if preload else loaded()

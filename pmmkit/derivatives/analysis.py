@@ -145,7 +145,7 @@ MIN_RUNS_PER_WORKER = 4
 #: Fewest samples of PMM runs fitted to their measured motion (the time-domain fits, ~4x the
 #: cost of a nominal-motion run) in the automatic choice. Measured on two cores (2026-12-24,
 #: benchmarks/results_analyze.md): 100 runs x 1e5 samples, 80 of them PMM runs with measured
-#: motion, analysed in 0.78x the serial wall time by two workers with the second core free;
+#: motion, analysed in 0.79x the serial wall time by two workers with the second core free;
 #: the nominal analysis of the same runs (~4x cheaper per run) gained nothing.
 MIN_SAMPLES_FOR_WORKERS = 2_000_000
 
@@ -222,7 +222,7 @@ def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) ->
     n = workers_from_env()
     if n is None:
         # the second core pays only when it is free: on a busy machine two workers and the
-        # other jobs share one core (measured: 1.25x the serial wall time)
+        # other jobs share the cores (measured: 1.1-1.4x the serial wall time)
         n = _idle_cores(_usable_cores())
         if n_runs is not None:
             n = min(n, n_runs // MIN_RUNS_PER_WORKER)
@@ -315,10 +315,10 @@ def _worker_analyse(i: int) -> tuple:
     out = keep, res, msgs, dead, [(w.message, w.category, w.filename, w.lineno)
                                   for w in caught]
     del keep, res
-    # a reference cycle left by a run would hold its arrays until the collector's oldest
-    # generation runs, rarely in a worker (a Motion and its prime states did: +2-5 MB a run
-    # piled up in each worker, measured); collected here (~1 ms: the inherited objects are
-    # frozen)
+    # a reference cycle left by a run holds its arrays until the collector's oldest
+    # generation runs, rarely in a worker (a Motion and its cached prime states form one:
+    # +2-5 MB a run piled up in each worker, measured); collected here (~1 ms: the inherited
+    # objects are frozen)
     gc.collect()
     return out
 

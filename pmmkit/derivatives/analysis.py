@@ -145,8 +145,9 @@ MIN_RUNS_PER_WORKER = 4
 #: Fewest samples of PMM runs fitted to their measured motion (the time-domain fits, ~4x the
 #: cost of a nominal-motion run) in the automatic choice. Measured on two cores (2026-12-24,
 #: benchmarks/results_analyze.md): 100 runs x 1e5 samples, 80 of them PMM runs with measured
-#: motion, analysed in 0.79x the serial wall time by two workers with the second core free;
-#: the nominal analysis of the same runs (~4x cheaper per run) gained nothing.
+#: motion, analysed in 0.78x the serial wall time by two workers with the second core free
+#: (loads + analysis 0.85x); with the nominal motion (~4x cheaper per run) loads + analysis
+#: took 1.11x (the serial path overlaps them), 12 runs x 2e4 samples 1.5-1.9x.
 MIN_SAMPLES_FOR_WORKERS = 2_000_000
 
 

@@ -23,7 +23,7 @@ import pandas as pd
 from pmmkit._json import json_ready
 from pmmkit._provenance import run_info
 from pmmkit.campaign.file import Campaign, load_campaign
-from pmmkit.derivatives.analysis import analyse_runs
+from pmmkit.derivatives.analysis import analyse_runs, analysis_workers, workers_from_env
 from pmmkit.derivatives.files import to_json
 from pmmkit.derivatives.matrix_checks import MatrixChecks, check_matrix
 from pmmkit.derivatives.plausibility import Plausibility, check_table, column_sources
@@ -279,7 +279,8 @@ class CampaignAnalysis:
 
 def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | None = None,
                      progress: Callable[[str], None] | None = None,
-                     force_offset=None, budget: bool = True) -> CampaignAnalysis:
+                     force_offset=None, budget: bool = True,
+                     workers: int | None = None) -> CampaignAnalysis:
     """Load and analyse every run of a campaign.
 
     Parameters
@@ -299,6 +300,13 @@ def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | No
         With a campaign ``[uncertainty]`` table: the type B budget of every derivative
         (:func:`pmmkit.derivatives.type_b.type_b_budget`, ``results.budget``; it analyses the
         campaign again for every source). False: statistical only.
+    workers : int or None
+        Processes that analyse the runs (:func:`pmmkit.derivatives.analyse_runs`); None
+        (default): :func:`pmmkit.derivatives.analysis.analysis_workers` (``PMMKIT_WORKERS``;
+        by default one per idle core for campaigns with enough PMM runs fitted to their
+        measured motion, else 1). With more than one, every record is loaded first and the
+        runs are then analysed in forked processes; with one, each run is analysed on a
+        thread while the next file is parsed. The same numbers whatever the count.
 
     Returns
     -------
@@ -330,11 +338,23 @@ def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | No
                 progress(run.label)
             yield run, rec
 
+    # worker processes see the records that exist when they are forked: all of them, loaded
+    # first (the parser is on both cores anyway); in one process loads and analysis overlap.
+    # None: loaded first when workers may pay (analyse_runs then decides on the records)
+    n = len(campaign.runs)
+    if workers is None:
+        workers = workers_from_env()  # (None: the automatic choice)
+    if workers is not None:
+        preload = min(workers, n) > 1
+    else:  # (nominal motion: workers would not pay)
+        preload = (opts.get("prefer_measured", True) and opts.get("method", "auto") != "fourier"
+                   and analysis_workers(n) > 1)
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", PmmkitWarning)
-        results = analyse_runs(loaded(), campaign.ship, campaign.condition, results=rows,
+        pairs = list(loaded()) if preload else loaded()
+        results = analyse_runs(pairs, campaign.ship, campaign.condition, results=rows,
                                force_offset=None if force_offset is None
-                               else force_offset.subtract_record, **opts)
+                               else force_offset.subtract_record, workers=workers, **opts)
     msgs = [str(w.message) for w in caught if issubclass(w.category, PmmkitWarning)]
     for w in caught:
         warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)

@@ -25,6 +25,7 @@ import math
 import os
 import sys
 from collections.abc import Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import matplotlib
@@ -35,6 +36,7 @@ if "MPLBACKEND" not in os.environ and "matplotlib.pyplot" not in sys.modules:
     matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 import textwrap
 from PIL import Image
 
@@ -44,7 +46,7 @@ from pmmkit.errors import InputError
 __all__ = ["save", "decimate_minmax", "plot_harmonic_fit", "plot_pmm_cycle",
            "plot_amplitude_dependence", "plot_yaw_drift", "plot_static_fit", "plot_derivatives",
            "plot_turning", "plot_zigzag", "plot_time_history", "plot_turn_history", "ship_outline",
-           "manoeuvre_subtitle",
+           "manoeuvre_subtitle", "figure_templates",
            "derivative_tex", "CONVENTION_NOTE", "DEFAULT_DPI"]
 
 CONVENTION_NOTE = "SNAME axes (x fwd, y stbd, z down), L^2 prime system"
@@ -64,6 +66,51 @@ _COLUMNS_PER_INCH = 2 * DEFAULT_DPI
 
 def _figure(width: float, height: float, **kw):
     return plt.figure(figsize=(width, height), layout="constrained", **kw)
+
+
+#: Figures kept for reuse while :func:`figure_templates` is active: layout key -> the object
+#: that made the figure (None: every figure is new).
+_TEMPLATES: dict | None = None
+
+
+@contextmanager
+def figure_templates():
+    """Within the ``with``, a plot function whose figures share a layout (so far
+    :func:`plot_harmonic_fit`) makes the figure of a layout once and returns that same Figure
+    again for the next call with the same layout, its data, limits and title set again:
+    creating the axes, their ticks and the lines is half the cost of such a figure.
+
+    Only for code that saves each figure (:func:`save`) before making the next, as
+    :class:`pmmkit.reporting.render.PlotJobs` does: a figure returned in here is changed by
+    the next call of the same layout. :func:`save` leaves these figures open; they are closed
+    when the outermost ``with`` ends. Nested use shares the outer one's figures.
+    """
+    global _TEMPLATES
+    if _TEMPLATES is not None:
+        yield
+        return
+    _TEMPLATES = {}
+    try:
+        yield
+    finally:
+        kept, _TEMPLATES = _TEMPLATES, None
+        for tpl in kept.values():
+            plt.close(tpl.fig)
+
+
+def _template(layout, build):
+    """The figure maker of ``layout``: the kept one inside :func:`figure_templates`, else (or
+    the first time) ``build()``."""
+    if _TEMPLATES is None:
+        return build()
+    tpl = _TEMPLATES.get(layout)
+    if tpl is None:
+        tpl = _TEMPLATES[layout] = build()
+    return tpl
+
+
+def _is_template(fig) -> bool:
+    return _TEMPLATES is not None and any(t.fig is fig for t in _TEMPLATES.values())
 
 
 def save(fig, path: str | Path, svg: bool = False, dpi: int = DEFAULT_DPI) -> Path:
@@ -88,7 +135,8 @@ def save(fig, path: str | Path, svg: bool = False, dpi: int = DEFAULT_DPI) -> Pa
         fig.savefig(path, dpi=dpi)
     if svg:
         fig.savefig(path.with_suffix(".svg"))
-    plt.close(fig)
+    if not _is_template(fig):  # (kept for the next figure of its layout)
+        plt.close(fig)
     return path
 
 
@@ -176,6 +224,10 @@ def plot_harmonic_fit(t: np.ndarray, signals: Mapping[str, tuple[np.ndarray, np.
     sinusoids at the encounter frequency) is drawn on the residual axis and the manoeuvring
     part (mean and PMM harmonics) on the signal axis, so the two are told apart.
 
+    Inside :func:`figure_templates` (as :class:`pmmkit.reporting.render.PlotJobs` draws) the
+    figure of an earlier run with the same layout is reused: only its lines' data, limits and
+    title are set again (the same calls that fill a new figure, so the pixels are the same).
+
     Parameters
     ----------
     t : ndarray
@@ -194,84 +246,138 @@ def plot_harmonic_fit(t: np.ndarray, signals: Mapping[str, tuple[np.ndarray, np.
     note : str, optional
         Text below the title (e.g. why the ramp-up is not shown).
     """
+    t = np.asarray(t, dtype=float)
     chans = list(signals)
-    rows = ([("motion", 1.1)] if motion else []) + [x for ch in chans
-                                                    for x in ((ch, 2.0), (ch + "res", 0.9))]
+    motion = dict(motion or {})
+    waves = {ch: w for ch, w in (wave_parts or {}).items() if w is not None}
+    spans = [] if window is None else [(t[0], window[0]), (window[1], t[-1])]
     n_title = 1 + title.count("\n") + (1 + len(note) // 140 if note else 0)
-    top, bottom = 0.25 + 0.22 * n_title, 0.75  # in: title lines; x label and footer
-    width, height = 10.0, 1.25 * sum(h for _, h in rows) + top + bottom
-    # fixed margins in inches (a constrained layout of 7 axes costs 40 % of the figure)
-    fig = plt.figure(figsize=(width, height))
-    gs = fig.add_gridspec(len(rows), 1, height_ratios=[h for _, h in rows], left=0.85 / width,
-                          right=1 - 2.75 / width, top=1 - top / height, bottom=bottom / height,
-                          hspace=0.28)
-    axes = []
-    cols = _columns(fig)
-    inside = np.ones(t.shape, bool) if window is None else (t >= window[0]) & (t <= window[1])
-    first = None
-    for i, (name, _) in enumerate(rows):
-        ax = fig.add_subplot(gs[i], sharex=first)
-        first = first or ax
-        axes.append(ax)
-        if window is not None:
-            for a, b in ((t[0], window[0]), (window[1], t[-1])):
-                if b > a:
-                    ax.axvspan(a, b, color=_DISCARDED, lw=0, zorder=0)
-        ax.grid(alpha=0.3)
-        if i < len(rows) - 1:
-            ax.tick_params(labelbottom=False)
-        if name == "motion":
-            for j, (lab, (used, nominal)) in enumerate(motion.items()):
-                axm = ax if j == 0 else ax.twinx()
-                color = f"C{4 + j}"
-                _line(axm, t, used, cols, color=color, lw=1.2, label=f"{lab}, as analysed")
-                if nominal is not None:
-                    _line(axm, t, nominal, cols, color=color, lw=0.9, ls="--",
-                          label=f"{lab}, nominal drive")
-                # the right axis's label clear of its tick labels
-                axm.set_ylabel(lab, color=color, labelpad=2 if j == 0 else 8)
-                axm.tick_params(axis="y", colors=color)
-                if j == 0:
-                    handles, labels = axm.get_legend_handles_labels()
-                else:
-                    h2, l2 = axm.get_legend_handles_labels()
-                    handles, labels = handles + h2, labels + l2
-            ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.08, 1.0),
-                      fontsize=7.5, frameon=False)
-            continue
-        ch = name[:-3] if name.endswith("res") else name
-        meas, fit = signals[ch]
-        unit = _FORCE_UNITS.get(ch, "")
-        wave = (wave_parts or {}).get(ch)
-        if name.endswith("res"):
-            res = np.where(inside, meas - fit, np.nan)
-            _line(ax, t, res, cols, color=_RESID, lw=0.7, label="residual (record - fit), "
-                                                                "in the window")
-            ax.axhline(0, color="k", lw=0.5)
-            ax.set_ylabel(f"{ch} resid.\n({unit})", fontsize=8)
-        else:
-            # the record as a wide light band under a thin fit: both stay visible
-            _line(ax, t, meas, cols, color=_RECORD_BAND, lw=2.6, label="record", zorder=2,
-                  solid_capstyle="butt")
-            if wave is not None:
-                _line(ax, t, fit, cols, color="k", lw=0.7, zorder=4,
-                      label="fit: manoeuvring + wave parts")
-                _line(ax, t, fit - wave, cols, color=_FIT, lw=1.4, zorder=3,
-                      label="fit: manoeuvring part\n(mean + PMM harmonics)")
-            else:
-                _line(ax, t, fit, cols, color=_FIT, lw=1.0, zorder=3, label="harmonic fit")
-            ax.set_ylabel(f"{ch} ({unit})")
-        if name in (chans[0], chans[0] + "res"):  # the other channels' lines are the same
-            ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
-    axes[-1].set_xlabel("time t (s)")
-    axes[0].set_xlim(t[0], t[-1])
+    layout = ("harmonic_fit", tuple(chans),
+              tuple((lab, nominal is not None) for lab, (_, nominal) in motion.items()),
+              tuple(ch in waves for ch in chans), tuple(b > a for a, b in spans), n_title)
+    tpl = _template(layout, lambda: _HarmonicFitFigure(layout))
     if note:
         title += "\n" + "\n".join(textwrap.wrap(note, 140))
-    fig.suptitle(title, fontsize=11, y=1 - 0.12 / height, va="top")
-    fig.text(0.995, 0.08 / height, "body axes, moments about midship; shaded grey: discarded "
-             "(ramp-up, incomplete period), outside the analysed whole periods", ha="right",
-             va="bottom", fontsize=7, color="0.4")
-    return fig
+    inside = np.ones(t.shape, bool) if window is None else (t >= window[0]) & (t <= window[1])
+    data = {}
+    for j, (used, nominal) in enumerate(motion.values()):
+        data["used", j] = used
+        data["nominal", j] = nominal
+    for ch in chans:
+        meas, fit = signals[ch]
+        meas, fit = np.asarray(meas, dtype=float), np.asarray(fit, dtype=float)
+        data["res", ch] = np.where(inside, meas - fit, np.nan)
+        data["record", ch] = meas
+        data["fit", ch] = fit
+        if ch in waves:
+            data["manoeuvring", ch] = fit - np.asarray(waves[ch], dtype=float)
+    tpl.fill(t, data, [(a, b) for a, b in spans if b > a], title)
+    return tpl.fig
+
+
+class _HarmonicFitFigure:
+    """The figure of :func:`plot_harmonic_fit` for one layout: axes, empty lines, spans,
+    legends and labels, made once; :meth:`fill` sets the data of one run."""
+
+    def __init__(self, layout):
+        _, chans, motion, has_wave, has_span, n_title = layout
+        rows = ([("motion", 1.1)] if motion else []) + [x for ch in chans
+                                                        for x in ((ch, 2.0), (ch + "res", 0.9))]
+        top, bottom = 0.25 + 0.22 * n_title, 0.75  # in: title lines; x label and footer
+        width, height = 10.0, 1.25 * sum(h for _, h in rows) + top + bottom
+        # fixed margins in inches (a constrained layout of 7 axes costs 40 % of the figure)
+        self.fig = fig = plt.figure(figsize=(width, height))
+        gs = fig.add_gridspec(len(rows), 1, height_ratios=[h for _, h in rows],
+                              left=0.85 / width, right=1 - 2.75 / width, top=1 - top / height,
+                              bottom=bottom / height, hspace=0.28)
+        self.lines = []  # (Line2D, key of its y data)
+        self.spans = []  # per axes with spans: (left, right) Rectangles
+        self.axes = []  # the axes whose y limits follow the data
+        has_wave = dict(zip(chans, has_wave))
+        first = None
+
+        def line(ax, key, **kw):
+            self.lines.append((ax.plot([], [], **kw)[0], key))
+
+        for i, (name, _) in enumerate(rows):
+            ax = fig.add_subplot(gs[i], sharex=first)
+            first = first or ax
+            # as axvspan draws them, but outside the data limits (the x limits are the
+            # record's; relim() would take a span's y of 0..1 in axes units as data)
+            spans = [ax.add_artist(Rectangle((0.0, 0.0), 1.0, 1.0, color=_DISCARDED, lw=0,
+                                             zorder=0, transform=ax.get_xaxis_transform()))
+                     for s in has_span if s]
+            self.spans.append(spans)
+            ax.grid(alpha=0.3)
+            if i < len(rows) - 1:
+                ax.tick_params(labelbottom=False)
+            if name == "motion":
+                for j, (lab, nominal) in enumerate(motion):
+                    axm = ax if j == 0 else ax.twinx()
+                    self.axes.append(axm)
+                    color = f"C{4 + j}"
+                    line(axm, ("used", j), color=color, lw=1.2, label=f"{lab}, as analysed")
+                    if nominal:
+                        line(axm, ("nominal", j), color=color, lw=0.9, ls="--",
+                             label=f"{lab}, nominal drive")
+                    # the right axis's label clear of its tick labels
+                    axm.set_ylabel(lab, color=color, labelpad=2 if j == 0 else 8)
+                    axm.tick_params(axis="y", colors=color)
+                    if j == 0:
+                        handles, labels = axm.get_legend_handles_labels()
+                    else:
+                        h2, l2 = axm.get_legend_handles_labels()
+                        handles, labels = handles + h2, labels + l2
+                # beyond the right axis's label when there is one
+                ax.legend(handles, labels, loc="upper left",
+                          bbox_to_anchor=(1.08 if len(motion) < 2 else 1.13, 1.0),
+                          fontsize=7.5, frameon=False)
+                continue
+            self.axes.append(ax)
+            ch = name[:-3] if name.endswith("res") else name
+            unit = _FORCE_UNITS.get(ch, "")
+            if name.endswith("res"):
+                line(ax, ("res", ch), color=_RESID, lw=0.7,
+                     label="residual (record - fit), in the window")
+                ax.axhline(0, color="k", lw=0.5)
+                ax.set_ylabel(f"{ch} resid.\n({unit})", fontsize=8)
+            else:
+                # the record as a wide light band under a thin fit: both stay visible
+                line(ax, ("record", ch), color=_RECORD_BAND, lw=2.6, label="record", zorder=2,
+                     solid_capstyle="butt")
+                if has_wave[ch]:
+                    line(ax, ("fit", ch), color="k", lw=0.7, zorder=4,
+                         label="fit: manoeuvring + wave parts")
+                    line(ax, ("manoeuvring", ch), color=_FIT, lw=1.4, zorder=3,
+                         label="fit: manoeuvring part\n(mean + PMM harmonics)")
+                else:
+                    line(ax, ("fit", ch), color=_FIT, lw=1.0, zorder=3, label="harmonic fit")
+                ax.set_ylabel(f"{ch} ({unit})")
+            if name in (chans[0], chans[0] + "res"):  # the other channels' lines are the same
+                ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8,
+                          frameon=False)
+        self.first = first
+        ax.set_xlabel("time t (s)")
+        self.title = fig.suptitle("", fontsize=11, y=1 - 0.12 / height, va="top")
+        fig.text(0.995, 0.08 / height, "body axes, moments about midship; shaded grey: "
+                 "discarded (ramp-up, incomplete period), outside the analysed whole periods",
+                 ha="right", va="bottom", fontsize=7, color="0.4")
+        self.columns = _columns(fig)
+
+    def fill(self, t, data, spans, title: str) -> None:
+        """Draw one run: ``data`` (key -> y on ``t``), the discarded ``spans`` (s), the
+        title."""
+        for ln, key in self.lines:
+            ln.set_data(*decimate_minmax(t, data[key], self.columns))
+        for ax_spans in self.spans:
+            for rect, (a, b) in zip(ax_spans, spans):
+                rect.set_x(a)
+                rect.set_width(b - a)
+        for ax in self.axes:
+            ax.relim()
+            ax.autoscale_view(scalex=False)
+        self.first.set_xlim(t[0], t[-1])
+        self.title.set_text(title)
 
 
 def plot_pmm_cycle(phase_deg: np.ndarray, runs: Mapping[str, Mapping[str, tuple]], *,

@@ -111,18 +111,19 @@ class PlotJobs:
         if self._running is None:
             self.start()
         jobs, workers = self._running, self._workers
-        try:
-            results = {} if workers is None else workers.finish(
-                lambda i, result: self._done(jobs, i, result))
-        except BaseException:
-            self.close()
-            raise
-        if workers is not None:
-            workers.close(kill=False)  # (each has said it is done)
-        self._running = self._workers = None
-        for i in range(len(jobs)):  # serial, or what a child left (failed: fails here again)
-            if i not in results:
-                results[i] = self._done(jobs, i, self._do(jobs[i], capture=False))
+        with plots.figure_templates():  # (figures of one layout made once per process)
+            try:
+                results = {} if workers is None else workers.finish(
+                    lambda i, result: self._done(jobs, i, result))
+            except BaseException:
+                self.close()
+                raise
+            if workers is not None:
+                workers.close(kill=False)  # (each has said it is done)
+            self._running = self._workers = None
+            for i in range(len(jobs)):  # serial, or what a child left (failed: fails again)
+                if i not in results:
+                    results[i] = self._done(jobs, i, self._do(jobs[i], capture=False))
         return [Path(results[i]) for i in range(len(jobs)) if results[i] is not None]
 
     @contextmanager
@@ -266,6 +267,8 @@ def _child(jobs, counter, send, do) -> None:
     # Ctrl-C is the parent's: it ends the children (no traceback from each)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
+        # (not closed: the process ends by os._exit below)
+        plots.figure_templates().__enter__()
         while (i := _next(counter)) < len(jobs):
             try:
                 send.send((i, True, do(jobs[i])))

@@ -17,6 +17,8 @@ def _run(k: int):
     window = (8.0 + 4 * k, t[-1] - 3.0 - 2.0 * k)
     motion = {"psi (deg)": ((5 + 10 * k) * np.sin(0.6 * t), (5 + 10 * k) * np.sin(0.6 * t + 0.2)),
               "y0 (m)": ((0.1 + k) * np.cos(0.6 * t), None)}
+    if k == 1:  # a pure sway run: one motion panel, no right axis
+        motion = {"y0 (m)": motion["y0 (m)"]}
     return dict(t=t, signals=signals, window=window, motion=motion,
                 title=f"run {k}: record of {t[-1]:.0f} s")
 
@@ -30,7 +32,9 @@ def _limits_follow_the_data(fig):
     """Every axes shows all of its lines (the zero line included) and is not much wider
     (matplotlib's 5 % margins); the x axis is the whole record."""
     for ax in fig.axes:
-        lines = ax.get_lines()
+        lines = [ln for ln in ax.get_lines() if ln.get_visible()]
+        if not ax.get_visible():
+            continue
         ys = np.concatenate([ln.get_ydata() for ln in lines])
         ys = ys[np.isfinite(ys)]
         lo, hi = ax.get_ylim()
@@ -46,7 +50,7 @@ def test_a_figure_from_a_template_is_the_fresh_figure(tmp_path):
         a = plots.plot_harmonic_fit(**_run(0))
         first = _png(a, tmp_path / "tpl0")
         b = plots.plot_harmonic_fit(**_run(1))
-        assert b is a  # the same layout: the kept figure, filled again
+        assert b is a  # the same layout (one or two motion axes): the kept figure again
         second = _png(b, tmp_path / "tpl1")
         again = _png(plots.plot_harmonic_fit(**_run(0)), tmp_path / "tpl0b")
     assert first == fresh[0]

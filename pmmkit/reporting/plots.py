@@ -252,9 +252,11 @@ def plot_harmonic_fit(t: np.ndarray, signals: Mapping[str, tuple[np.ndarray, np.
     waves = {ch: w for ch, w in (wave_parts or {}).items() if w is not None}
     spans = [] if window is None else [(t[0], window[0]), (window[1], t[-1])]
     n_title = 1 + title.count("\n") + (1 + len(note) // 140 if note else 0)
-    layout = ("harmonic_fit", tuple(chans),
-              tuple((lab, nominal is not None) for lab, (_, nominal) in motion.items()),
-              tuple(ch in waves for ch in chans), tuple(b > a for a, b in spans), n_title)
+    # the motion panel has two y axes (the right one hidden when unused), so that the runs of
+    # every PMM kind share one layout
+    n_motion = max(len(motion), 2) if motion else 0
+    layout = ("harmonic_fit", tuple(chans), n_motion, tuple(ch in waves for ch in chans),
+              tuple(b > a for a, b in spans), n_title)
     tpl = _template(layout, lambda: _HarmonicFitFigure(layout))
     if note:
         title += "\n" + "\n".join(textwrap.wrap(note, 140))
@@ -271,7 +273,7 @@ def plot_harmonic_fit(t: np.ndarray, signals: Mapping[str, tuple[np.ndarray, np.
         data["fit", ch] = fit
         if ch in waves:
             data["manoeuvring", ch] = fit - np.asarray(waves[ch], dtype=float)
-    tpl.fill(t, data, [(a, b) for a, b in spans if b > a], title)
+    tpl.fill(t, data, [(a, b) for a, b in spans if b > a], title, list(motion))
     return tpl.fig
 
 
@@ -280,9 +282,9 @@ class _HarmonicFitFigure:
     legends and labels, made once; :meth:`fill` sets the data of one run."""
 
     def __init__(self, layout):
-        _, chans, motion, has_wave, has_span, n_title = layout
-        rows = ([("motion", 1.1)] if motion else []) + [x for ch in chans
-                                                        for x in ((ch, 2.0), (ch + "res", 0.9))]
+        _, chans, n_motion, has_wave, has_span, n_title = layout
+        rows = ([("motion", 1.1)] if n_motion else []) + [
+            x for ch in chans for x in ((ch, 2.0), (ch + "res", 0.9))]
         top, bottom = 0.25 + 0.22 * n_title, 0.75  # in: title lines; x label and footer
         width, height = 10.0, 1.25 * sum(h for _, h in rows) + top + bottom
         # fixed margins in inches (a constrained layout of 7 axes costs 40 % of the figure)
@@ -293,11 +295,13 @@ class _HarmonicFitFigure:
         self.lines = []  # (Line2D, key of its y data)
         self.spans = []  # per axes with spans: (left, right) Rectangles
         self.axes = []  # the axes whose y limits follow the data
+        self.motion = []  # per motion entry: (its axes, its lines (used, nominal))
         has_wave = dict(zip(chans, has_wave))
         first = None
 
         def line(ax, key, **kw):
             self.lines.append((ax.plot([], [], **kw)[0], key))
+            return self.lines[-1][0]
 
         for i, (name, _) in enumerate(rows):
             ax = fig.add_subplot(gs[i], sharex=first)
@@ -312,26 +316,7 @@ class _HarmonicFitFigure:
             if i < len(rows) - 1:
                 ax.tick_params(labelbottom=False)
             if name == "motion":
-                for j, (lab, nominal) in enumerate(motion):
-                    axm = ax if j == 0 else ax.twinx()
-                    self.axes.append(axm)
-                    color = f"C{4 + j}"
-                    line(axm, ("used", j), color=color, lw=1.2, label=f"{lab}, as analysed")
-                    if nominal:
-                        line(axm, ("nominal", j), color=color, lw=0.9, ls="--",
-                             label=f"{lab}, nominal drive")
-                    # the right axis's label clear of its tick labels
-                    axm.set_ylabel(lab, color=color, labelpad=2 if j == 0 else 8)
-                    axm.tick_params(axis="y", colors=color)
-                    if j == 0:
-                        handles, labels = axm.get_legend_handles_labels()
-                    else:
-                        h2, l2 = axm.get_legend_handles_labels()
-                        handles, labels = handles + h2, labels + l2
-                # beyond the right axis's label when there is one
-                ax.legend(handles, labels, loc="upper left",
-                          bbox_to_anchor=(1.08 if len(motion) < 2 else 1.13, 1.0),
-                          fontsize=7.5, frameon=False)
+                self.motion_ax = ax  # (its right axes are made last: fig.axes are the rows)
                 continue
             self.axes.append(ax)
             ch = name[:-3] if name.endswith("res") else name
@@ -358,21 +343,48 @@ class _HarmonicFitFigure:
                           frameon=False)
         self.first = first
         ax.set_xlabel("time t (s)")
+        for j in range(n_motion):
+            axm = self.motion_ax if j == 0 else self.motion_ax.twinx()
+            color = f"C{4 + j}"
+            lines = (line(axm, ("used", j), color=color, lw=1.2),
+                     line(axm, ("nominal", j), color=color, lw=0.9, ls="--"))
+            # the right axis's label clear of its tick labels
+            axm.set_ylabel("", color=color, labelpad=2 if j == 0 else 8)
+            axm.tick_params(axis="y", colors=color)
+            self.motion.append((axm, lines))
         self.title = fig.suptitle("", fontsize=11, y=1 - 0.12 / height, va="top")
         fig.text(0.995, 0.08 / height, "body axes, moments about midship; shaded grey: "
                  "discarded (ramp-up, incomplete period), outside the analysed whole periods",
                  ha="right", va="bottom", fontsize=7, color="0.4")
         self.columns = _columns(fig)
 
-    def fill(self, t, data, spans, title: str) -> None:
-        """Draw one run: ``data`` (key -> y on ``t``), the discarded ``spans`` (s), the
-        title."""
+    def fill(self, t, data, spans, title: str, motion: list[str]) -> None:
+        """Draw one run: ``data`` (key -> y on ``t``; None: the line not drawn), the
+        discarded ``spans`` (s), the title, the motion entries' labels with unit."""
         for ln, key in self.lines:
-            ln.set_data(*decimate_minmax(t, data[key], self.columns))
+            y = data.get(key)
+            ln.set_visible(y is not None)
+            ln.set_data(*decimate_minmax(t, y, self.columns) if y is not None else ([], []))
         for ax_spans in self.spans:
             for rect, (a, b) in zip(ax_spans, spans):
                 rect.set_x(a)
                 rect.set_width(b - a)
+        handles = []
+        for j, (axm, (used, nominal)) in enumerate(self.motion):
+            axm.set_visible(j < len(motion))
+            if j < len(motion):
+                lab = motion[j]
+                axm.set_ylabel(lab)
+                used.set_label(f"{lab}, as analysed")
+                nominal.set_label(f"{lab}, nominal drive")
+                handles += [ln for ln in (used, nominal) if ln.get_visible()]
+                axm.relim(visible_only=True)
+                axm.autoscale_view(scalex=False)
+        if self.motion:
+            # beyond the right axis's label when there is one
+            self.motion_ax.legend(handles, [h.get_label() for h in handles], loc="upper left",
+                                  bbox_to_anchor=(1.08 if len(motion) < 2 else 1.13, 1.0),
+                                  fontsize=7.5, frameon=False)
         for ax in self.axes:
             ax.relim()
             ax.autoscale_view(scalex=False)

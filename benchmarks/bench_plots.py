@@ -1,6 +1,7 @@
 """What each plot of pmmkit.reporting costs on the demo's data (run by hand; issue 24, plots).
 
     python benchmarks/bench_plots.py [--repeat 3] [--only fit_] [--profile NAME] [--out DIR]
+                                     [--fresh]
 
 The demo's study (the three bundled S175 campaigns on the S175 base model, its three
 manoeuvres) is analysed and simulated once; then every figure the demo, ``analyze`` and
@@ -11,7 +12,9 @@ and to save it (draw + PNG, :func:`pmmkit.reporting.plots.save`), in ms of CPU t
 process (serial; a shared machine's load does not enter it); per kind of figure
 the sum over the demo's figures of that kind. ``--profile NAME`` prints a cProfile of the
 figures whose name starts with NAME. ``--out DIR`` keeps the PNG files (to compare two trees
-pixel by pixel: ``--compare DIR_A DIR_B``).
+pixel by pixel: ``--compare DIR_A DIR_B``). The figures are made as PlotJobs makes them, inside
+``plots.figure_templates()`` where the tree has it (a figure of a layout made before is filled
+again); ``--fresh``: every figure made anew.
 
 ``--whole TREE_A TREE_B [--runs 5] [--commands NAME,...]`` times the whole processes of the
 issue (``pmmkit demo``, ``analyze`` of the bundled s175_deep_calm, ``simulate kvlcc2`` (its
@@ -117,16 +120,26 @@ def jobs(study) -> list[tuple[str, str, object]]:
     return out
 
 
-def time_jobs(todo, repeat: int, directory: Path,
-              clock=time.process_time) -> list[tuple[str, str, float, float]]:
+def time_jobs(todo, repeat: int, directory: Path, clock=time.process_time,
+              templates: bool = True) -> list[tuple[str, str, float, float]]:
     """(kind, name, mean build ms, mean save ms) of each job, CPU time of this process
-    (``clock``: a shared machine's load does not enter it)."""
+    (``clock``: a shared machine's load does not enter it). With ``templates`` the figures
+    are made inside ``plots.figure_templates()`` as PlotJobs makes them (where the tree has
+    it): a figure of a layout made before in the run is filled again, not made."""
     from pmmkit.reporting import plots
 
     try:  # the garbage collector as PlotJobs has it while a figure is made (this tree)
         from pmmkit.reporting.render import _young_garbage
     except ImportError:  # an older tree
         _young_garbage = contextlib.nullcontext
+    kept = getattr(plots, "figure_templates", None) if templates else None
+    with contextlib.nullcontext() if kept is None else kept():
+        return _time_jobs(todo, repeat, directory, clock, _young_garbage)
+
+
+def _time_jobs(todo, repeat, directory, clock, _young_garbage):
+    from pmmkit.reporting import plots
+
     rows = []
     for kind, name, make in todo:
         build, save = [], []
@@ -273,6 +286,8 @@ def main(argv=None) -> int:
     ap.add_argument("--sort", default="cumulative", help="order of the profile")
     ap.add_argument("--lines", type=int, default=45, help="lines of the profile")
     ap.add_argument("--out", type=Path, default=None, help="keep the PNG files here")
+    ap.add_argument("--fresh", action="store_true", help="every figure made anew (not "
+                    "filled into a kept figure of its layout, as PlotJobs does)")
     ap.add_argument("--compare", nargs=2, type=Path, metavar=("DIR_A", "DIR_B"))
     ap.add_argument("--whole", nargs="+", type=Path, metavar="TREE",
                     help="time the whole processes of the issue with each tree on the path")
@@ -303,7 +318,7 @@ def main(argv=None) -> int:
             pstats.Stats(prof).sort_stats(args.sort).print_stats(args.lines)
             return 0
         time_jobs(todo[:1], 1, directory)  # the first figure loads the fonts: not counted
-        rows = time_jobs(todo, args.repeat, directory)
+        rows = time_jobs(todo, args.repeat, directory, templates=not args.fresh)
     print(f"Per-plot CPU time on the demo's data (mean of {args.repeat}; Python "
           f"{platform.python_version()}, {platform.platform()}, {os.cpu_count()} cores, "
           f"load average {os.getloadavg()[0]:.2f}; tree {_tree()})")

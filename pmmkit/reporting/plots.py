@@ -68,6 +68,61 @@ def _figure(width: float, height: float, **kw):
     return plt.figure(figsize=(width, height), layout="constrained", **kw)
 
 
+def _plain_figure(width: float, height: float, **kw):
+    """A figure without a layout engine, its axes placed by :func:`_fit_margins`, at the
+    resolution of the files (text is measured at the resolution it is drawn at)."""
+    return plt.figure(figsize=(width, height), dpi=DEFAULT_DPI, **kw)
+
+
+def _fit_margins(fig, *, pad: float = 0.08, gap: float = 0.2) -> None:
+    """Place the axes of ``fig``'s grid so that what sticks out of them (tick labels, axis
+    labels, titles, legends and texts beside them) lies inside the figure and clear of the
+    neighbouring axes, and the suptitle and the footer (supxlabel) clear of the axes.
+
+    What each axes' decorations need is measured once (``get_tightbbox``), then the grid's
+    margins and gaps are set to it (``pad``, in, to the figure's edges and the
+    figure texts; ``gap`` between neighbouring decorations, in), at the figure's resolution
+    (:func:`save` measures again when it draws at another): the constrained layout does
+    this measuring twice and solves for the margins, a quarter of the cost of such a figure.
+    """
+    axes = [a for a in fig.axes if a.get_visible() and a.get_subplotspec() is not None]
+    if not axes:
+        return
+    gs = axes[0].get_subplotspec().get_gridspec()
+    renderer = fig.canvas.get_renderer()
+    dpi = fig.dpi
+    W, H = fig.get_size_inches()
+    nrows, ncols = gs.get_geometry()
+    out_l, out_r = [0.0] * ncols, [0.0] * ncols  # in, beyond the axes' box
+    out_t, out_b = [0.0] * nrows, [0.0] * nrows
+    for a in axes:
+        ss = a.get_subplotspec()
+        box, bb = a.get_window_extent(renderer), a.get_tightbbox(renderer)
+        if bb is None:
+            continue
+        c0, c1 = ss.colspan.start, ss.colspan.stop - 1
+        r0, r1 = ss.rowspan.start, ss.rowspan.stop - 1
+        out_l[c0] = max(out_l[c0], (box.x0 - bb.x0) / dpi)
+        out_r[c1] = max(out_r[c1], (bb.x1 - box.x1) / dpi)
+        out_t[r0] = max(out_t[r0], (bb.y1 - box.y1) / dpi)
+        out_b[r1] = max(out_b[r1], (box.y0 - bb.y0) / dpi)
+    head = foot = 0.0
+    if fig._suptitle is not None and fig._suptitle.get_text():
+        head = H - fig._suptitle.get_window_extent(renderer).y0 / dpi
+    if fig._supxlabel is not None and fig._supxlabel.get_text():
+        foot = fig._supxlabel.get_window_extent(renderer).y1 / dpi
+    left, right = out_l[0] + pad, out_r[-1] + pad
+    top, bottom = head + out_t[0] + pad, foot + out_b[-1] + pad
+    wspace = max([out_r[c] + out_l[c + 1] + gap for c in range(ncols - 1)], default=0.0)
+    hspace = max([out_b[r] + out_t[r + 1] + gap for r in range(nrows - 1)], default=0.0)
+    # the grid's gaps are fractions of the mean axes width and height
+    aw = max((W - left - right - (ncols - 1) * wspace) / ncols, 0.1 * W)
+    ah = max((H - top - bottom - (nrows - 1) * hspace) / nrows, 0.1 * H)
+    gs.update(left=left / W, right=1 - right / W, top=1 - top / H, bottom=bottom / H,
+              wspace=wspace / aw, hspace=hspace / ah)
+    fig._pmmkit_margins_dpi = dpi  # (save() measures again at another resolution)
+
+
 #: Figures kept for reuse while :func:`figure_templates` is active: layout key -> the object
 #: that made the figure (None: every figure is new).
 _TEMPLATES: dict | None = None
@@ -126,6 +181,8 @@ def save(fig, path: str | Path, svg: bool = False, dpi: int = DEFAULT_DPI) -> Pa
     canvas = fig.canvas
     if hasattr(canvas, "buffer_rgba"):
         fig.set_dpi(dpi)
+        if getattr(fig, "_pmmkit_margins_dpi", dpi) != dpi:
+            _fit_margins(fig)
         canvas.draw()
         w, h = canvas.get_width_height(physical=True)
         img = Image.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
@@ -415,9 +472,7 @@ def plot_pmm_cycle(phase_deg: np.ndarray, runs: Mapping[str, Mapping[str, tuple]
     """
     chans = list(next(iter(runs.values())))
     units = {**_FORCE_UNITS, **(units or {})}
-    fig = _figure(4.0 * len(chans), 3.8)
-    # room between the panels for the first one's right axis (the motion)
-    fig.get_layout_engine().set(wspace=0.08 if motion else 0.02)
+    fig = _plain_figure(4.0 * len(chans), 3.8)
     axes = fig.subplots(1, len(chans), squeeze=False)[0]
     axm = None
     for i, (lab, by) in enumerate(runs.items()):
@@ -445,6 +500,7 @@ def plot_pmm_cycle(phase_deg: np.ndarray, runs: Mapping[str, Mapping[str, tuple]
     fig.suptitle(title, fontsize=11)
     _footer(fig, "body axes, moments about midship; dotted (left panel, right axis): the "
                  "motion over the cycle")
+    _fit_margins(fig)
     return fig
 
 
@@ -463,7 +519,7 @@ def plot_amplitude_dependence(panels: Mapping[str, Mapping], *, title: str, xlab
     n = len(panels)
     ncol = min(n, 2)
     nrow = math.ceil(n / ncol)
-    fig = _figure(5.0 * ncol, 3.3 * nrow)
+    fig = _plain_figure(5.0 * ncol, 3.3 * nrow)
     axes = fig.subplots(nrow, ncol, squeeze=False).ravel()
     for ax, (head, p) in zip(axes, panels.items()):
         if p.get("curve") is not None:
@@ -482,6 +538,7 @@ def plot_amplitude_dependence(panels: Mapping[str, Mapping], *, title: str, xlab
         ax.set_visible(False)
     fig.suptitle(title, fontsize=11)
     _footer(fig, CONVENTION_NOTE + "; each run's coefficients from its first harmonic alone")
+    _fit_margins(fig)
     return fig
 
 
@@ -495,7 +552,7 @@ def plot_yaw_drift(series: Sequence[dict], *, title: str):
         ``N`` (prime, the yaw-acceleration terms Yrdot r'dot, Nrdot r'dot taken out) and
         optionally ``Y_model``, ``N_model`` (the fitted polynomial at the run's v' on ``r``).
     """
-    fig = _figure(10.0, 4.0)
+    fig = _plain_figure(10.0, 4.0)
     axes = fig.subplots(1, 2)
     drifts = sorted({s["drift_deg"] for s in series})
     cmap = plt.get_cmap("coolwarm")
@@ -519,6 +576,7 @@ def plot_yaw_drift(series: Sequence[dict], *, title: str):
     fig.suptitle(title, fontsize=11)
     _footer(fig, CONVENTION_NOTE + "; dots: cycle-averaged record, lines: fitted polynomial at "
                                    "the run's v'")
+    _fit_margins(fig)
     return fig
 
 
@@ -543,7 +601,7 @@ def plot_static_fit(x: np.ndarray, means: Mapping[str, np.ndarray],
         A second x axis on top (e.g. v' = -sin beta), as for ``Axes.secondary_xaxis``.
     """
     n = len(means)
-    fig = _figure(4.2 * n, 3.8)
+    fig = _plain_figure(4.2 * n, 3.8)
     axes = fig.subplots(1, n, squeeze=False)[0]
     for ax, (ch, y) in zip(axes, means.items()):
         if ch in curves:
@@ -568,6 +626,7 @@ def plot_static_fit(x: np.ndarray, means: Mapping[str, np.ndarray],
     axes[0].legend(fontsize=8)
     fig.suptitle(title, fontsize=11)
     _footer(fig, CONVENTION_NOTE)
+    _fit_margins(fig)
     return fig
 
 
@@ -732,7 +791,7 @@ def plot_turning(trajectories: Mapping, L: float, *, title: str,
     # outlines to scale are invisible on a plot tens of lengths wide: enlarged, and said
     scale = 1.0 if span <= _OUTLINE_SPAN else span / _OUTLINE_SPAN
     small = _zoom_set(trajectories, L)
-    fig = _figure(13.5 if small else 9.5, 7.0)
+    fig = _plain_figure(13.5 if small else 9.5, 7.0)
     axes = fig.subplots(1, 2 if small else 1, squeeze=False)[0]
     ax = axes[0]
     lines = _draw_turns(ax, trajectories, L, B, indices, scale)
@@ -765,6 +824,7 @@ def plot_turning(trajectories: Mapping, L: float, *, title: str,
                  "45 deg of heading change " + ("(to scale)" if scale == 1.0 and not small else
                                                 f"(enlarged where the plot spans tens of "
                                                 f"ship lengths: x{scale:.2g} on the left)"))
+    _fit_margins(fig)
     return fig
 
 
@@ -891,7 +951,7 @@ def plot_zigzag(histories: Mapping, *, title: str,
         Second title line: speed, rudder and heading.
     """
     has_r = all("r" in h for h in histories.values())
-    fig = _figure(10.0, 6.2 if has_r else 4.4)
+    fig = _plain_figure(10.0, 6.2 if has_r else 4.4)
     if has_r:
         ax, axr = fig.subplots(2, 1, sharex=True, height_ratios=[2.2, 1.0])
     else:
@@ -934,6 +994,7 @@ def plot_zigzag(histories: Mapping, *, title: str,
     _footer(fig, ("" if heading is None else "dotted: switching headings +-psi_s; markers: "
                   "overshoot peaks, k: overshoot k; ")
             + "psi > 0 bow to starboard; delta > 0 turns to starboard")
+    _fit_margins(fig)
     return fig
 
 
@@ -947,7 +1008,7 @@ def plot_time_history(history, *, title: str, L: float | None = None):
     L : float, optional
         Ship length for the track axes in L (default: metres).
     """
-    fig = _figure(11.0, 6.0)
+    fig = _plain_figure(11.0, 6.0)
     gs = fig.add_gridspec(3, 2, width_ratios=[1.6, 1.0])
     t = _col(history, "t")
     cols = _columns(fig)
@@ -978,6 +1039,7 @@ def plot_time_history(history, *, title: str, L: float | None = None):
     fig.suptitle(title, fontsize=11)
     _footer(fig, "psi > 0 bow to starboard; delta > 0 turns to starboard; earth axes from "
                  "the start")
+    _fit_margins(fig)
     return fig
 
 
@@ -1027,7 +1089,7 @@ def plot_turn_history(history, *, title: str, U0: float, L: float,
     t = _col(history, "t")
     u, v, U = _col(history, "u"), _col(history, "v"), _col(history, "U")
     r = np.radians(_col(history, "r"))
-    fig = _figure(8.5, 6.5)
+    fig = _plain_figure(8.5, 6.5)
     axes = fig.subplots(3, 1, sharex=True)
     cols = _columns(fig)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -1047,4 +1109,5 @@ def plot_turn_history(history, *, title: str, U0: float, L: float,
         a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     fig.suptitle(title + (f"\n{subtitle}" if subtitle else ""), fontsize=10)
     _footer(fig, "beta = atan2(-v, u) at midship; delta > 0 turns to starboard")
+    _fit_margins(fig)
     return fig

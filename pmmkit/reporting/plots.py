@@ -372,6 +372,9 @@ class _HarmonicFitFigure:
             ax.grid(alpha=0.3)
             if i < len(rows) - 1:
                 ax.tick_params(labelbottom=False)
+                # no x label: a fixed place spares matplotlib measuring the tick labels
+                # again for it at every draw
+                ax.xaxis.set_label_coords(0.5, 0.0)
             if name == "motion":
                 self.motion_ax = ax  # (its right axes are made last: fig.axes are the rows)
                 continue

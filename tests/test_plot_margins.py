@@ -127,3 +127,21 @@ def test_decorations_stay_inside_the_figure_and_clear_of_each_other(kind, dpi, t
     fig.set_dpi(dpi)
     fig.canvas.draw()
     _check(fig)
+
+
+def test_margins_are_measured_on_a_backend_without_a_pixel_buffer(tmp_path):
+    """A user's svg backend (MPLBACKEND=svg): the canvas has no renderer of its own."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import numpy as np; from pmmkit.reporting import plots; t = np.linspace(0, 9, 50); "
+            "h = dict(t=t, delta=t, psi=t, r=t, u=1 + t, v=t, U=1 + t); "
+            "f = plots.plot_turn_history(h, title='t', U0=1.0, L=2.0); "
+            "assert f.axes[0].get_position().x1 < 0.95; "
+            f"print(plots.save(f, {str(tmp_path / 'th')!r}).exists())")
+    env = {**os.environ, "MPLBACKEND": "svg"}
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "True"

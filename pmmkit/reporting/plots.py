@@ -89,7 +89,9 @@ def _fit_margins(fig, *, pad: float = 0.08, gap: float = 0.2) -> None:
     if not axes:
         return
     gs = axes[0].get_subplotspec().get_gridspec()
-    renderer = fig.canvas.get_renderer()
+    # (a canvas without a renderer of its own, e.g. of the svg backend: matplotlib's)
+    renderer = (fig.canvas.get_renderer() if hasattr(fig.canvas, "get_renderer")
+                else fig._get_renderer())
     dpi = fig.dpi
     W, H = fig.get_size_inches()
     nrows, ncols = gs.get_geometry()

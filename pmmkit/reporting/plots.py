@@ -9,6 +9,13 @@ Long records are drawn through :func:`decimate_minmax`: per pixel column of the 
 first, last, smallest and largest sample are kept, so the drawn line is the one the full record
 would give (every peak survives) at a fraction of the drawing time.
 
+The axes are placed by measured margins (:func:`_fit_margins`: what sticks out of each axes,
+tick labels, labels, legends and texts beside it, measured once, then the grid's margins and
+gaps set to it) rather than matplotlib's constrained layout, which measures twice and solves
+(a quarter of such a figure's cost); the record plot has margins fixed in inches, and inside
+:func:`figure_templates` (as the plot jobs of a command draw) its figure is made once per layout
+and filled again for every run.
+
 Figures: the record of a PMM run with its harmonic fit, the discarded ramp-up, the motion and
 the residual (:func:`plot_harmonic_fit`); the phase-averaged cycle (:func:`plot_pmm_cycle`);
 the first-harmonic components against amplitude (:func:`plot_amplitude_dependence`); Y', N'
@@ -174,9 +181,11 @@ def save(fig, path: str | Path, svg: bool = False, dpi: int = DEFAULT_DPI) -> Pa
     """Write ``fig`` as PNG at ``dpi`` (and SVG next to it when ``svg``); close it; return the
     PNG path.
 
-    The PNG is drawn once (constrained layout, no second "tight" pass) and stored with a
-    256-colour palette: line plots look the same and the files, which a report embeds, are
-    about a quarter of the size (and quicker to compress).
+    The PNG is drawn once (no second "tight" pass; a figure laid out by measured margins is
+    measured again first when ``dpi`` is not the resolution it was made at) and stored with
+    a 256-colour palette: line plots look the same and the files, which a report embeds, are
+    about a quarter of the size (and quicker to compress). A figure kept by
+    :func:`figure_templates` is left open for the next figure of its layout.
     """
     path = Path(path).with_suffix(".png")
     path.parent.mkdir(parents=True, exist_ok=True)

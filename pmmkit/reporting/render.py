@@ -14,7 +14,10 @@ a platform without ``fork`` (or macOS, where system frameworks do not survive it
 other than Agg (a notebook's inline figures), other Python threads running (daemon threads
 aside, such as a progress bar's monitor), or ``PMMKIT_PLOT_WORKERS=1``. A child that dies
 leaves its figures to this process. While a figure is made the cyclic garbage collector
-waits (:func:`_young_garbage`).
+waits (:func:`_young_garbage`). Each process draws inside
+:func:`pmmkit.reporting.plots.figure_templates`: a record plot of the same layout as one drawn
+before in that process is filled into the same figure (the same pixels as a new one,
+tests/test_figure_templates.py), so the files do not depend on which process drew them.
 """
 
 from __future__ import annotations

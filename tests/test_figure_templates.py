@@ -3,6 +3,7 @@ figure drawn fresh, byte for byte; nothing of the run drawn before it shows."""
 
 import matplotlib.pyplot as plt
 import numpy as np
+import pytest
 
 from pmmkit.reporting import plots
 
@@ -88,3 +89,24 @@ def test_save_keeps_a_template_open_until_the_end(tmp_path):
         assert a.number in plt.get_fignums()
         num = a.number
     assert num not in plt.get_fignums()
+
+
+def _record_job(k: int, marks):
+    """A record figure, and a file telling whether it was made with kept figures."""
+    (marks / f"{k}.txt").write_text(str(plots._TEMPLATES is not None))
+    return plots.plot_harmonic_fit(**_run(k % 2))
+
+
+@pytest.mark.parametrize("workers", ["1", "2"])
+def test_plot_jobs_keep_figures_in_every_process(tmp_path, monkeypatch, workers):
+    from pmmkit.reporting import render
+
+    monkeypatch.setenv("PMMKIT_PLOT_WORKERS", workers)
+    marks = tmp_path / "marks"
+    marks.mkdir()
+    jobs = render.PlotJobs(dpi=40)
+    for k in range(6):
+        jobs.add(tmp_path / f"r{k}", _record_job, k, marks)
+    assert len(jobs.run()) == 6
+    assert sorted(p.read_text() for p in marks.iterdir()) == ["True"] * 6
+    assert plots._TEMPLATES is None  # (none kept after the run)

@@ -270,15 +270,14 @@ def _child(jobs, counter, send, do) -> None:
     # Ctrl-C is the parent's: it ends the children (no traceback from each)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        # (not closed: the process ends by os._exit below)
-        plots.figure_templates().__enter__()
-        while (i := _next(counter)) < len(jobs):
-            try:
-                send.send((i, True, do(jobs[i])))
-            except Exception:  # noqa: BLE001 - made again by the parent, which raises it
-                send.send((i, False, traceback.format_exc()))
-                break
-        send.send(None)
+        with plots.figure_templates():  # (figures of one layout made once in this process)
+            while (i := _next(counter)) < len(jobs):
+                try:
+                    send.send((i, True, do(jobs[i])))
+                except Exception:  # noqa: BLE001 - made again by the parent, which raises it
+                    send.send((i, False, traceback.format_exc()))
+                    break
+            send.send(None)
     finally:
         send.close()
         # out without multiprocessing's flush of stdout and stderr (the child writes neither):

@@ -263,8 +263,10 @@ def whole(trees: list[Path], runs: int, names: list[str] | None = None) -> int:
                             .replace("TABLE", str(table)) for a in args]
                     env = {**os.environ, "PYTHONPATH": str(t)}
                     t0 = time.perf_counter()
+                    # cwd: not a tree (``-m`` puts the working directory first on the path,
+                    # before PYTHONPATH: run from a worktree, every tree would be that one)
                     proc = subprocess.Popen([sys.executable, "-m", "pmmkit", *argv], env=env,
-                                            stdout=subprocess.DEVNULL,
+                                            cwd=tmp, stdout=subprocess.DEVNULL,
                                             stderr=subprocess.DEVNULL)
                     _, status, usage = os.wait4(proc.pid, 0)
                     wall[t].append(time.perf_counter() - t0)

@@ -9,6 +9,13 @@ Long records are drawn through :func:`decimate_minmax`: per pixel column of the 
 first, last, smallest and largest sample are kept, so the drawn line is the one the full record
 would give (every peak survives) at a fraction of the drawing time.
 
+The axes are placed by measured margins (:func:`_fit_margins`: what sticks out of each axes,
+tick labels, labels, legends and texts beside it, measured once, then the grid's margins and
+gaps set to it) rather than matplotlib's constrained layout, which measures twice and solves
+(a quarter of such a figure's cost); the record plot has margins fixed in inches, and inside
+:func:`figure_templates` (as the plot jobs of a command draw) its figure is made once per layout
+and filled again for every run.
+
 Figures: the record of a PMM run with its harmonic fit, the discarded ramp-up, the motion and
 the residual (:func:`plot_harmonic_fit`); the phase-averaged cycle (:func:`plot_pmm_cycle`);
 the first-harmonic components against amplitude (:func:`plot_amplitude_dependence`); Y', N'
@@ -25,6 +32,7 @@ import math
 import os
 import sys
 from collections.abc import Mapping, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 
 import matplotlib
@@ -35,6 +43,7 @@ if "MPLBACKEND" not in os.environ and "matplotlib.pyplot" not in sys.modules:
     matplotlib.use("Agg", force=False)
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.patches import Rectangle  # noqa: E402
 import textwrap
 from PIL import Image
 
@@ -44,7 +53,7 @@ from pmmkit.errors import InputError
 __all__ = ["save", "decimate_minmax", "plot_harmonic_fit", "plot_pmm_cycle",
            "plot_amplitude_dependence", "plot_yaw_drift", "plot_static_fit", "plot_derivatives",
            "plot_turning", "plot_zigzag", "plot_time_history", "plot_turn_history", "ship_outline",
-           "manoeuvre_subtitle",
+           "manoeuvre_subtitle", "figure_templates",
            "derivative_tex", "CONVENTION_NOTE", "DEFAULT_DPI"]
 
 CONVENTION_NOTE = "SNAME axes (x fwd, y stbd, z down), L^2 prime system"
@@ -66,19 +75,125 @@ def _figure(width: float, height: float, **kw):
     return plt.figure(figsize=(width, height), layout="constrained", **kw)
 
 
+def _plain_figure(width: float, height: float, **kw):
+    """A figure without a layout engine, its axes placed by :func:`_fit_margins`, at the
+    resolution of the files (text is measured at the resolution it is drawn at)."""
+    return plt.figure(figsize=(width, height), dpi=DEFAULT_DPI, **kw)
+
+
+def _fit_margins(fig, *, pad: float = 0.08, gap: float = 0.2) -> None:
+    """Place the axes of ``fig``'s grid so that what sticks out of them (tick labels, axis
+    labels, titles, legends and texts beside them) lies inside the figure and clear of the
+    neighbouring axes, and the suptitle and the footer (supxlabel) clear of the axes.
+
+    What each axes' decorations need is measured once (``get_tightbbox``), then the grid's
+    margins and gaps are set to it (``pad``, in, to the figure's edges and the
+    figure texts; ``gap`` between neighbouring decorations, in), at the figure's resolution
+    (:func:`save` measures again when it draws at another): the constrained layout does
+    this measuring twice and solves for the margins, a quarter of the cost of such a figure.
+    """
+    axes = [a for a in fig.axes if a.get_visible() and a.get_subplotspec() is not None]
+    if not axes:
+        return
+    gs = axes[0].get_subplotspec().get_gridspec()
+    # (a canvas without a renderer of its own, e.g. of the svg backend: matplotlib's)
+    renderer = (fig.canvas.get_renderer() if hasattr(fig.canvas, "get_renderer")
+                else fig._get_renderer())
+    dpi = fig.dpi
+    W, H = fig.get_size_inches()
+    nrows, ncols = gs.get_geometry()
+    out_l, out_r = [0.0] * ncols, [0.0] * ncols  # in, beyond the axes' box
+    out_t, out_b = [0.0] * nrows, [0.0] * nrows
+    for a in axes:
+        ss = a.get_subplotspec()
+        box, bb = a.get_window_extent(renderer), a.get_tightbbox(renderer)
+        if bb is None:
+            continue
+        c0, c1 = ss.colspan.start, ss.colspan.stop - 1
+        r0, r1 = ss.rowspan.start, ss.rowspan.stop - 1
+        out_l[c0] = max(out_l[c0], (box.x0 - bb.x0) / dpi)
+        out_r[c1] = max(out_r[c1], (bb.x1 - box.x1) / dpi)
+        out_t[r0] = max(out_t[r0], (bb.y1 - box.y1) / dpi)
+        out_b[r1] = max(out_b[r1], (box.y0 - bb.y0) / dpi)
+    head = foot = 0.0
+    if fig._suptitle is not None and fig._suptitle.get_text():
+        head = H - fig._suptitle.get_window_extent(renderer).y0 / dpi
+    if fig._supxlabel is not None and fig._supxlabel.get_text():
+        foot = fig._supxlabel.get_window_extent(renderer).y1 / dpi
+    left, right = out_l[0] + pad, out_r[-1] + pad
+    top, bottom = head + out_t[0] + pad, foot + out_b[-1] + pad
+    wspace = max([out_r[c] + out_l[c + 1] + gap for c in range(ncols - 1)], default=0.0)
+    hspace = max([out_b[r] + out_t[r + 1] + gap for r in range(nrows - 1)], default=0.0)
+    # the grid's gaps are fractions of the mean axes width and height
+    aw = max((W - left - right - (ncols - 1) * wspace) / ncols, 0.1 * W)
+    ah = max((H - top - bottom - (nrows - 1) * hspace) / nrows, 0.1 * H)
+    gs.update(left=left / W, right=1 - right / W, top=1 - top / H, bottom=bottom / H,
+              wspace=wspace / aw, hspace=hspace / ah)
+    fig._pmmkit_margins_dpi = dpi  # (save() measures again at another resolution)
+
+
+#: Figures kept for reuse while :func:`figure_templates` is active: layout key -> the object
+#: that made the figure (None: every figure is new).
+_TEMPLATES: dict | None = None
+
+
+@contextmanager
+def figure_templates():
+    """Within the ``with``, a plot function whose figures share a layout (so far
+    :func:`plot_harmonic_fit`) makes the figure of a layout once and returns that same Figure
+    again for the next call with the same layout, its data, limits and title set again:
+    creating the axes, their ticks and the lines is half the cost of such a figure.
+
+    Only for code that saves each figure (:func:`save`) before making the next, as
+    :class:`pmmkit.reporting.render.PlotJobs` does: a figure returned in here is changed by
+    the next call of the same layout. :func:`save` leaves these figures open; they are closed
+    when the outermost ``with`` ends. Nested use shares the outer one's figures.
+    """
+    global _TEMPLATES
+    if _TEMPLATES is not None:
+        yield
+        return
+    _TEMPLATES = {}
+    try:
+        yield
+    finally:
+        kept, _TEMPLATES = _TEMPLATES, None
+        for tpl in kept.values():
+            plt.close(tpl.fig)
+
+
+def _template(layout, build):
+    """The figure maker of ``layout``: the kept one inside :func:`figure_templates`, else (or
+    the first time) ``build()``."""
+    if _TEMPLATES is None:
+        return build()
+    tpl = _TEMPLATES.get(layout)
+    if tpl is None:
+        tpl = _TEMPLATES[layout] = build()
+    return tpl
+
+
+def _is_template(fig) -> bool:
+    return _TEMPLATES is not None and any(t.fig is fig for t in _TEMPLATES.values())
+
+
 def save(fig, path: str | Path, svg: bool = False, dpi: int = DEFAULT_DPI) -> Path:
     """Write ``fig`` as PNG at ``dpi`` (and SVG next to it when ``svg``); close it; return the
     PNG path.
 
-    The PNG is drawn once (constrained layout, no second "tight" pass) and stored with a
-    256-colour palette: line plots look the same and the files, which a report embeds, are
-    about a quarter of the size (and quicker to compress).
+    The PNG is drawn once (no second "tight" pass; a figure laid out by measured margins is
+    measured again first when ``dpi`` is not the resolution it was made at) and stored with
+    a 256-colour palette: line plots look the same and the files, which a report embeds, are
+    about a quarter of the size (and quicker to compress). A figure kept by
+    :func:`figure_templates` is left open for the next figure of its layout.
     """
     path = Path(path).with_suffix(".png")
     path.parent.mkdir(parents=True, exist_ok=True)
     canvas = fig.canvas
     if hasattr(canvas, "buffer_rgba"):
         fig.set_dpi(dpi)
+        if getattr(fig, "_pmmkit_margins_dpi", dpi) != dpi:
+            _fit_margins(fig)
         canvas.draw()
         w, h = canvas.get_width_height(physical=True)
         img = Image.frombuffer("RGBA", (w, h), canvas.buffer_rgba(), "raw", "RGBA", 0, 1)
@@ -88,7 +203,8 @@ def save(fig, path: str | Path, svg: bool = False, dpi: int = DEFAULT_DPI) -> Pa
         fig.savefig(path, dpi=dpi)
     if svg:
         fig.savefig(path.with_suffix(".svg"))
-    plt.close(fig)
+    if not _is_template(fig):  # (kept for the next figure of its layout)
+        plt.close(fig)
     return path
 
 
@@ -176,6 +292,10 @@ def plot_harmonic_fit(t: np.ndarray, signals: Mapping[str, tuple[np.ndarray, np.
     sinusoids at the encounter frequency) is drawn on the residual axis and the manoeuvring
     part (mean and PMM harmonics) on the signal axis, so the two are told apart.
 
+    Inside :func:`figure_templates` (as :class:`pmmkit.reporting.render.PlotJobs` draws) the
+    figure of an earlier run with the same layout is reused: only its lines' data, limits and
+    title are set again (the same calls that fill a new figure, so the pixels are the same).
+
     Parameters
     ----------
     t : ndarray
@@ -194,84 +314,153 @@ def plot_harmonic_fit(t: np.ndarray, signals: Mapping[str, tuple[np.ndarray, np.
     note : str, optional
         Text below the title (e.g. why the ramp-up is not shown).
     """
+    t = np.asarray(t, dtype=float)
     chans = list(signals)
-    rows = ([("motion", 1.1)] if motion else []) + [x for ch in chans
-                                                    for x in ((ch, 2.0), (ch + "res", 0.9))]
+    motion = dict(motion or {})
+    waves = {ch: w for ch, w in (wave_parts or {}).items() if w is not None}
+    spans = [] if window is None else [(t[0], window[0]), (window[1], t[-1])]
     n_title = 1 + title.count("\n") + (1 + len(note) // 140 if note else 0)
-    top, bottom = 0.25 + 0.22 * n_title, 0.75  # in: title lines; x label and footer
-    width, height = 10.0, 1.25 * sum(h for _, h in rows) + top + bottom
-    # fixed margins in inches (a constrained layout of 7 axes costs 40 % of the figure)
-    fig = plt.figure(figsize=(width, height))
-    gs = fig.add_gridspec(len(rows), 1, height_ratios=[h for _, h in rows], left=0.85 / width,
-                          right=1 - 2.75 / width, top=1 - top / height, bottom=bottom / height,
-                          hspace=0.28)
-    axes = []
-    cols = _columns(fig)
-    inside = np.ones(t.shape, bool) if window is None else (t >= window[0]) & (t <= window[1])
-    first = None
-    for i, (name, _) in enumerate(rows):
-        ax = fig.add_subplot(gs[i], sharex=first)
-        first = first or ax
-        axes.append(ax)
-        if window is not None:
-            for a, b in ((t[0], window[0]), (window[1], t[-1])):
-                if b > a:
-                    ax.axvspan(a, b, color=_DISCARDED, lw=0, zorder=0)
-        ax.grid(alpha=0.3)
-        if i < len(rows) - 1:
-            ax.tick_params(labelbottom=False)
-        if name == "motion":
-            for j, (lab, (used, nominal)) in enumerate(motion.items()):
-                axm = ax if j == 0 else ax.twinx()
-                color = f"C{4 + j}"
-                _line(axm, t, used, cols, color=color, lw=1.2, label=f"{lab}, as analysed")
-                if nominal is not None:
-                    _line(axm, t, nominal, cols, color=color, lw=0.9, ls="--",
-                          label=f"{lab}, nominal drive")
-                # the right axis's label clear of its tick labels
-                axm.set_ylabel(lab, color=color, labelpad=2 if j == 0 else 8)
-                axm.tick_params(axis="y", colors=color)
-                if j == 0:
-                    handles, labels = axm.get_legend_handles_labels()
-                else:
-                    h2, l2 = axm.get_legend_handles_labels()
-                    handles, labels = handles + h2, labels + l2
-            ax.legend(handles, labels, loc="upper left", bbox_to_anchor=(1.08, 1.0),
-                      fontsize=7.5, frameon=False)
-            continue
-        ch = name[:-3] if name.endswith("res") else name
-        meas, fit = signals[ch]
-        unit = _FORCE_UNITS.get(ch, "")
-        wave = (wave_parts or {}).get(ch)
-        if name.endswith("res"):
-            res = np.where(inside, meas - fit, np.nan)
-            _line(ax, t, res, cols, color=_RESID, lw=0.7, label="residual (record - fit), "
-                                                                "in the window")
-            ax.axhline(0, color="k", lw=0.5)
-            ax.set_ylabel(f"{ch} resid.\n({unit})", fontsize=8)
-        else:
-            # the record as a wide light band under a thin fit: both stay visible
-            _line(ax, t, meas, cols, color=_RECORD_BAND, lw=2.6, label="record", zorder=2,
-                  solid_capstyle="butt")
-            if wave is not None:
-                _line(ax, t, fit, cols, color="k", lw=0.7, zorder=4,
-                      label="fit: manoeuvring + wave parts")
-                _line(ax, t, fit - wave, cols, color=_FIT, lw=1.4, zorder=3,
-                      label="fit: manoeuvring part\n(mean + PMM harmonics)")
-            else:
-                _line(ax, t, fit, cols, color=_FIT, lw=1.0, zorder=3, label="harmonic fit")
-            ax.set_ylabel(f"{ch} ({unit})")
-        if name in (chans[0], chans[0] + "res"):  # the other channels' lines are the same
-            ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8, frameon=False)
-    axes[-1].set_xlabel("time t (s)")
-    axes[0].set_xlim(t[0], t[-1])
+    # the motion panel has two y axes (the right one hidden when unused), so that the runs of
+    # every PMM kind share one layout
+    n_motion = max(len(motion), 2) if motion else 0
+    layout = ("harmonic_fit", tuple(chans), n_motion, tuple(ch in waves for ch in chans),
+              tuple(b > a for a, b in spans), n_title)
+    tpl = _template(layout, lambda: _HarmonicFitFigure(layout))
     if note:
         title += "\n" + "\n".join(textwrap.wrap(note, 140))
-    fig.suptitle(title, fontsize=11, y=1 - 0.12 / height, va="top")
-    fig.text(0.995, 0.08 / height, "body axes, moments about midship; shaded grey: discarded "
-             "(ramp-up, incomplete period), outside the analysed whole periods", ha="right",
-             va="bottom", fontsize=7, color="0.4")
-    return fig
+    inside = np.ones(t.shape, bool) if window is None else (t >= window[0]) & (t <= window[1])
+    data = {}
+    for j, (used, nominal) in enumerate(motion.values()):
+        data["used", j] = used
+        data["nominal", j] = nominal
+    for ch in chans:
+        meas, fit = signals[ch]
+        meas, fit = np.asarray(meas, dtype=float), np.asarray(fit, dtype=float)
+        data["res", ch] = np.where(inside, meas - fit, np.nan)
+        data["record", ch] = meas
+        data["fit", ch] = fit
+        if ch in waves:
+            data["manoeuvring", ch] = fit - np.asarray(waves[ch], dtype=float)
+    tpl.fill(t, data, [(a, b) for a, b in spans if b > a], title, list(motion))
+    return tpl.fig
+
+
+class _HarmonicFitFigure:
+    """The figure of :func:`plot_harmonic_fit` for one layout: axes, empty lines, spans,
+    legends and labels, made once; :meth:`fill` sets the data of one run."""
+
+    def __init__(self, layout):
+        _, chans, n_motion, has_wave, has_span, n_title = layout
+        rows = ([("motion", 1.1)] if n_motion else []) + [
+            x for ch in chans for x in ((ch, 2.0), (ch + "res", 0.9))]
+        top, bottom = 0.25 + 0.22 * n_title, 0.75  # in: title lines; x label and footer
+        width, height = 10.0, 1.25 * sum(h for _, h in rows) + top + bottom
+        # fixed margins in inches (a constrained layout of 7 axes costs 40 % of the figure)
+        self.fig = fig = plt.figure(figsize=(width, height))
+        gs = fig.add_gridspec(len(rows), 1, height_ratios=[h for _, h in rows],
+                              left=0.85 / width, right=1 - 2.75 / width, top=1 - top / height,
+                              bottom=bottom / height, hspace=0.28)
+        self.lines = []  # (Line2D, key of its y data)
+        self.spans = []  # per axes with spans: (left, right) Rectangles
+        self.axes = []  # the axes whose y limits follow the data
+        self.motion = []  # per motion entry: (its axes, its lines (used, nominal))
+        has_wave = dict(zip(chans, has_wave))
+        first = None
+
+        def line(ax, key, **kw):
+            self.lines.append((ax.plot([], [], **kw)[0], key))
+            return self.lines[-1][0]
+
+        for i, (name, _) in enumerate(rows):
+            ax = fig.add_subplot(gs[i], sharex=first)
+            first = first or ax
+            # as axvspan draws them, but outside the data limits (the x limits are the
+            # record's; relim() would take a span's y of 0..1 in axes units as data)
+            spans = [ax.add_artist(Rectangle((0.0, 0.0), 1.0, 1.0, color=_DISCARDED, lw=0,
+                                             zorder=0, transform=ax.get_xaxis_transform()))
+                     for s in has_span if s]
+            self.spans.append(spans)
+            ax.grid(alpha=0.3)
+            if i < len(rows) - 1:
+                ax.tick_params(labelbottom=False)
+                # no x label: a fixed place spares matplotlib measuring the tick labels
+                # again for it at every draw
+                ax.xaxis.set_label_coords(0.5, 0.0)
+            if name == "motion":
+                self.motion_ax = ax  # (its right axes are made last: fig.axes are the rows)
+                continue
+            self.axes.append(ax)
+            ch = name[:-3] if name.endswith("res") else name
+            unit = _FORCE_UNITS.get(ch, "")
+            if name.endswith("res"):
+                line(ax, ("res", ch), color=_RESID, lw=0.7,
+                     label="residual (record - fit), in the window")
+                ax.axhline(0, color="k", lw=0.5)
+                ax.set_ylabel(f"{ch} resid.\n({unit})", fontsize=8)
+            else:
+                # the record as a wide light band under a thin fit: both stay visible
+                line(ax, ("record", ch), color=_RECORD_BAND, lw=2.6, label="record", zorder=2,
+                     solid_capstyle="butt")
+                if has_wave[ch]:
+                    line(ax, ("fit", ch), color="k", lw=0.7, zorder=4,
+                         label="fit: manoeuvring + wave parts")
+                    line(ax, ("manoeuvring", ch), color=_FIT, lw=1.4, zorder=3,
+                         label="fit: manoeuvring part\n(mean + PMM harmonics)")
+                else:
+                    line(ax, ("fit", ch), color=_FIT, lw=1.0, zorder=3, label="harmonic fit")
+                ax.set_ylabel(f"{ch} ({unit})")
+            if name in (chans[0], chans[0] + "res"):  # the other channels' lines are the same
+                ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8,
+                          frameon=False)
+        self.first = first
+        ax.set_xlabel("time t (s)")
+        for j in range(n_motion):
+            axm = self.motion_ax if j == 0 else self.motion_ax.twinx()
+            color = f"C{4 + j}"
+            lines = (line(axm, ("used", j), color=color, lw=1.2),
+                     line(axm, ("nominal", j), color=color, lw=0.9, ls="--"))
+            # the right axis's label clear of its tick labels
+            axm.set_ylabel("", color=color, labelpad=2 if j == 0 else 8)
+            axm.tick_params(axis="y", colors=color)
+            self.motion.append((axm, lines))
+        self.title = fig.suptitle("", fontsize=11, y=1 - 0.12 / height, va="top")
+        fig.text(0.995, 0.08 / height, "body axes, moments about midship; shaded grey: "
+                 "discarded (ramp-up, incomplete period), outside the analysed whole periods",
+                 ha="right", va="bottom", fontsize=7, color="0.4")
+        self.columns = _columns(fig)
+
+    def fill(self, t, data, spans, title: str, motion: list[str]) -> None:
+        """Draw one run: ``data`` (key -> y on ``t``; None: the line not drawn), the
+        discarded ``spans`` (s), the title, the motion entries' labels with unit."""
+        for ln, key in self.lines:
+            y = data.get(key)
+            ln.set_visible(y is not None)
+            ln.set_data(*decimate_minmax(t, y, self.columns) if y is not None else ([], []))
+        for ax_spans in self.spans:
+            for rect, (a, b) in zip(ax_spans, spans):
+                rect.set_x(a)
+                rect.set_width(b - a)
+        handles = []
+        for j, (axm, (used, nominal)) in enumerate(self.motion):
+            axm.set_visible(j < len(motion))
+            if j < len(motion):
+                lab = motion[j]
+                axm.set_ylabel(lab)
+                used.set_label(f"{lab}, as analysed")
+                nominal.set_label(f"{lab}, nominal drive")
+                handles += [ln for ln in (used, nominal) if ln.get_visible()]
+                axm.relim(visible_only=True)
+                axm.autoscale_view(scalex=False)
+        if self.motion:
+            # beyond the right axis's label when there is one
+            self.motion_ax.legend(handles, [h.get_label() for h in handles], loc="upper left",
+                                  bbox_to_anchor=(1.08 if len(motion) < 2 else 1.13, 1.0),
+                                  fontsize=7.5, frameon=False)
+        for ax in self.axes:
+            ax.relim()
+            ax.autoscale_view(scalex=False)
+        self.first.set_xlim(t[0], t[-1])
+        self.title.set_text(title)
 
 
 def plot_pmm_cycle(phase_deg: np.ndarray, runs: Mapping[str, Mapping[str, tuple]], *,
@@ -297,9 +486,7 @@ def plot_pmm_cycle(phase_deg: np.ndarray, runs: Mapping[str, Mapping[str, tuple]
     """
     chans = list(next(iter(runs.values())))
     units = {**_FORCE_UNITS, **(units or {})}
-    fig = _figure(4.0 * len(chans), 3.8)
-    # room between the panels for the first one's right axis (the motion)
-    fig.get_layout_engine().set(wspace=0.08 if motion else 0.02)
+    fig = _plain_figure(4.0 * len(chans), 3.8)
     axes = fig.subplots(1, len(chans), squeeze=False)[0]
     axm = None
     for i, (lab, by) in enumerate(runs.items()):
@@ -327,6 +514,7 @@ def plot_pmm_cycle(phase_deg: np.ndarray, runs: Mapping[str, Mapping[str, tuple]
     fig.suptitle(title, fontsize=11)
     _footer(fig, "body axes, moments about midship; dotted (left panel, right axis): the "
                  "motion over the cycle")
+    _fit_margins(fig)
     return fig
 
 
@@ -345,7 +533,7 @@ def plot_amplitude_dependence(panels: Mapping[str, Mapping], *, title: str, xlab
     n = len(panels)
     ncol = min(n, 2)
     nrow = math.ceil(n / ncol)
-    fig = _figure(5.0 * ncol, 3.3 * nrow)
+    fig = _plain_figure(5.0 * ncol, 3.3 * nrow)
     axes = fig.subplots(nrow, ncol, squeeze=False).ravel()
     for ax, (head, p) in zip(axes, panels.items()):
         if p.get("curve") is not None:
@@ -364,6 +552,7 @@ def plot_amplitude_dependence(panels: Mapping[str, Mapping], *, title: str, xlab
         ax.set_visible(False)
     fig.suptitle(title, fontsize=11)
     _footer(fig, CONVENTION_NOTE + "; each run's coefficients from its first harmonic alone")
+    _fit_margins(fig)
     return fig
 
 
@@ -377,7 +566,7 @@ def plot_yaw_drift(series: Sequence[dict], *, title: str):
         ``N`` (prime, the yaw-acceleration terms Yrdot r'dot, Nrdot r'dot taken out) and
         optionally ``Y_model``, ``N_model`` (the fitted polynomial at the run's v' on ``r``).
     """
-    fig = _figure(10.0, 4.0)
+    fig = _plain_figure(10.0, 4.0)
     axes = fig.subplots(1, 2)
     drifts = sorted({s["drift_deg"] for s in series})
     cmap = plt.get_cmap("coolwarm")
@@ -401,6 +590,7 @@ def plot_yaw_drift(series: Sequence[dict], *, title: str):
     fig.suptitle(title, fontsize=11)
     _footer(fig, CONVENTION_NOTE + "; dots: cycle-averaged record, lines: fitted polynomial at "
                                    "the run's v'")
+    _fit_margins(fig)
     return fig
 
 
@@ -425,7 +615,7 @@ def plot_static_fit(x: np.ndarray, means: Mapping[str, np.ndarray],
         A second x axis on top (e.g. v' = -sin beta), as for ``Axes.secondary_xaxis``.
     """
     n = len(means)
-    fig = _figure(4.2 * n, 3.8)
+    fig = _plain_figure(4.2 * n, 3.8)
     axes = fig.subplots(1, n, squeeze=False)[0]
     for ax, (ch, y) in zip(axes, means.items()):
         if ch in curves:
@@ -450,6 +640,7 @@ def plot_static_fit(x: np.ndarray, means: Mapping[str, np.ndarray],
     axes[0].legend(fontsize=8)
     fig.suptitle(title, fontsize=11)
     _footer(fig, CONVENTION_NOTE)
+    _fit_margins(fig)
     return fig
 
 
@@ -614,7 +805,7 @@ def plot_turning(trajectories: Mapping, L: float, *, title: str,
     # outlines to scale are invisible on a plot tens of lengths wide: enlarged, and said
     scale = 1.0 if span <= _OUTLINE_SPAN else span / _OUTLINE_SPAN
     small = _zoom_set(trajectories, L)
-    fig = _figure(13.5 if small else 9.5, 7.0)
+    fig = _plain_figure(13.5 if small else 9.5, 7.0)
     axes = fig.subplots(1, 2 if small else 1, squeeze=False)[0]
     ax = axes[0]
     lines = _draw_turns(ax, trajectories, L, B, indices, scale)
@@ -647,6 +838,7 @@ def plot_turning(trajectories: Mapping, L: float, *, title: str,
                  "45 deg of heading change " + ("(to scale)" if scale == 1.0 and not small else
                                                 f"(enlarged where the plot spans tens of "
                                                 f"ship lengths: x{scale:.2g} on the left)"))
+    _fit_margins(fig)
     return fig
 
 
@@ -773,7 +965,7 @@ def plot_zigzag(histories: Mapping, *, title: str,
         Second title line: speed, rudder and heading.
     """
     has_r = all("r" in h for h in histories.values())
-    fig = _figure(10.0, 6.2 if has_r else 4.4)
+    fig = _plain_figure(10.0, 6.2 if has_r else 4.4)
     if has_r:
         ax, axr = fig.subplots(2, 1, sharex=True, height_ratios=[2.2, 1.0])
     else:
@@ -816,6 +1008,7 @@ def plot_zigzag(histories: Mapping, *, title: str,
     _footer(fig, ("" if heading is None else "dotted: switching headings +-psi_s; markers: "
                   "overshoot peaks, k: overshoot k; ")
             + "psi > 0 bow to starboard; delta > 0 turns to starboard")
+    _fit_margins(fig)
     return fig
 
 
@@ -829,7 +1022,7 @@ def plot_time_history(history, *, title: str, L: float | None = None):
     L : float, optional
         Ship length for the track axes in L (default: metres).
     """
-    fig = _figure(11.0, 6.0)
+    fig = _plain_figure(11.0, 6.0)
     gs = fig.add_gridspec(3, 2, width_ratios=[1.6, 1.0])
     t = _col(history, "t")
     cols = _columns(fig)
@@ -860,6 +1053,7 @@ def plot_time_history(history, *, title: str, L: float | None = None):
     fig.suptitle(title, fontsize=11)
     _footer(fig, "psi > 0 bow to starboard; delta > 0 turns to starboard; earth axes from "
                  "the start")
+    _fit_margins(fig)
     return fig
 
 
@@ -909,7 +1103,7 @@ def plot_turn_history(history, *, title: str, U0: float, L: float,
     t = _col(history, "t")
     u, v, U = _col(history, "u"), _col(history, "v"), _col(history, "U")
     r = np.radians(_col(history, "r"))
-    fig = _figure(8.5, 6.5)
+    fig = _plain_figure(8.5, 6.5)
     axes = fig.subplots(3, 1, sharex=True)
     cols = _columns(fig)
     with np.errstate(invalid="ignore", divide="ignore"):
@@ -929,4 +1123,5 @@ def plot_turn_history(history, *, title: str, U0: float, L: float,
         a.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0), frameon=False)
     fig.suptitle(title + (f"\n{subtitle}" if subtitle else ""), fontsize=10)
     _footer(fig, "beta = atan2(-v, u) at midship; delta > 0 turns to starboard")
+    _fit_margins(fig)
     return fig

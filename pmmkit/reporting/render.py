@@ -14,7 +14,10 @@ a platform without ``fork`` (or macOS, where system frameworks do not survive it
 other than Agg (a notebook's inline figures), other Python threads running (daemon threads
 aside, such as a progress bar's monitor), or ``PMMKIT_PLOT_WORKERS=1``. A child that dies
 leaves its figures to this process. While a figure is made the cyclic garbage collector
-waits (:func:`_young_garbage`).
+waits (:func:`_young_garbage`). Each process draws inside
+:func:`pmmkit.reporting.plots.figure_templates`: a record plot of the same layout as one drawn
+before in that process is filled into the same figure (the same pixels as a new one,
+tests/test_figure_templates.py), so the files do not depend on which process drew them.
 """
 
 from __future__ import annotations
@@ -111,18 +114,19 @@ class PlotJobs:
         if self._running is None:
             self.start()
         jobs, workers = self._running, self._workers
-        try:
-            results = {} if workers is None else workers.finish(
-                lambda i, result: self._done(jobs, i, result))
-        except BaseException:
-            self.close()
-            raise
-        if workers is not None:
-            workers.close(kill=False)  # (each has said it is done)
-        self._running = self._workers = None
-        for i in range(len(jobs)):  # serial, or what a child left (failed: fails here again)
-            if i not in results:
-                results[i] = self._done(jobs, i, self._do(jobs[i], capture=False))
+        with plots.figure_templates():  # (figures of one layout made once per process)
+            try:
+                results = {} if workers is None else workers.finish(
+                    lambda i, result: self._done(jobs, i, result))
+            except BaseException:
+                self.close()
+                raise
+            if workers is not None:
+                workers.close(kill=False)  # (each has said it is done)
+            self._running = self._workers = None
+            for i in range(len(jobs)):  # serial, or what a child left (failed: fails again)
+                if i not in results:
+                    results[i] = self._done(jobs, i, self._do(jobs[i], capture=False))
         return [Path(results[i]) for i in range(len(jobs)) if results[i] is not None]
 
     @contextmanager
@@ -266,13 +270,14 @@ def _child(jobs, counter, send, do) -> None:
     # Ctrl-C is the parent's: it ends the children (no traceback from each)
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     try:
-        while (i := _next(counter)) < len(jobs):
-            try:
-                send.send((i, True, do(jobs[i])))
-            except Exception:  # noqa: BLE001 - made again by the parent, which raises it
-                send.send((i, False, traceback.format_exc()))
-                break
-        send.send(None)
+        with plots.figure_templates():  # (figures of one layout made once in this process)
+            while (i := _next(counter)) < len(jobs):
+                try:
+                    send.send((i, True, do(jobs[i])))
+                except Exception:  # noqa: BLE001 - made again by the parent, which raises it
+                    send.send((i, False, traceback.format_exc()))
+                    break
+            send.send(None)
     finally:
         send.close()
         # out without multiprocessing's flush of stdout and stderr (the child writes neither):

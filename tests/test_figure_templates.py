@@ -93,7 +93,7 @@ def test_save_keeps_a_template_open_until_the_end(tmp_path):
 
 def _record_job(k: int, marks):
     """A record figure, and a file telling whether it was made with kept figures."""
-    (marks / f"{k}.txt").write_text(str(plots._TEMPLATES is not None))
+    (marks / f"{k}.txt").write_text(str(plots._kept() is not None))
     return plots.plot_harmonic_fit(**_run(k % 2))
 
 
@@ -109,4 +109,18 @@ def test_plot_jobs_keep_figures_in_every_process(tmp_path, monkeypatch, workers)
         jobs.add(tmp_path / f"r{k}", _record_job, k, marks)
     assert len(jobs.run()) == 6
     assert sorted(p.read_text() for p in marks.iterdir()) == ["True"] * 6
-    assert plots._TEMPLATES is None  # (none kept after the run)
+    assert plots._kept() is None  # (none kept after the run)
+
+
+def test_kept_figures_belong_to_the_thread_that_keeps_them():
+    import threading
+
+    seen = []
+    with plots.figure_templates():
+        a = plots.plot_harmonic_fit(**_run(0))
+        t = threading.Thread(target=lambda: seen.append(plots._kept()))
+        t.start()
+        t.join()
+        b = plots.plot_harmonic_fit(**_run(0))
+        assert b is a  # (kept here)
+    assert seen == [None]  # another thread makes new figures

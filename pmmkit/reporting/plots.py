@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import threading
 from collections.abc import Mapping, Sequence
 from contextlib import contextmanager
 from pathlib import Path
@@ -132,9 +133,14 @@ def _fit_margins(fig, *, pad: float = 0.08, gap: float = 0.2) -> None:
     fig._pmmkit_margins_dpi = dpi  # (save() measures again at another resolution)
 
 
-#: Figures kept for reuse while :func:`figure_templates` is active: layout key -> the object
-#: that made the figure (None: every figure is new).
-_TEMPLATES: dict | None = None
+#: Figures kept for reuse while :func:`figure_templates` is active in a thread: its
+#: ``templates`` attribute, layout key -> the object that made the figure (absent or None:
+#: every figure is new). Per thread, so a figure made on another thread is never a kept one.
+_KEPT = threading.local()
+
+
+def _kept() -> dict | None:
+    return getattr(_KEPT, "templates", None)
 
 
 @contextmanager
@@ -147,17 +153,17 @@ def figure_templates():
     Only for code that saves each figure (:func:`save`) before making the next, as
     :class:`pmmkit.reporting.render.PlotJobs` does: a figure returned in here is changed by
     the next call of the same layout. :func:`save` leaves these figures open; they are closed
-    when the outermost ``with`` ends. Nested use shares the outer one's figures.
+    when the outermost ``with`` ends. Nested use shares the outer one's figures; the figures
+    are kept for the calling thread only.
     """
-    global _TEMPLATES
-    if _TEMPLATES is not None:
+    if _kept() is not None:
         yield
         return
-    _TEMPLATES = {}
+    _KEPT.templates = {}
     try:
         yield
     finally:
-        kept, _TEMPLATES = _TEMPLATES, None
+        kept, _KEPT.templates = _KEPT.templates, None
         for tpl in kept.values():
             plt.close(tpl.fig)
 
@@ -165,16 +171,18 @@ def figure_templates():
 def _template(layout, build):
     """The figure maker of ``layout``: the kept one inside :func:`figure_templates`, else (or
     the first time) ``build()``."""
-    if _TEMPLATES is None:
+    kept = _kept()
+    if kept is None:
         return build()
-    tpl = _TEMPLATES.get(layout)
+    tpl = kept.get(layout)
     if tpl is None:
-        tpl = _TEMPLATES[layout] = build()
+        tpl = kept[layout] = build()
     return tpl
 
 
 def _is_template(fig) -> bool:
-    return _TEMPLATES is not None and any(t.fig is fig for t in _TEMPLATES.values())
+    kept = _kept()
+    return kept is not None and any(t.fig is fig for t in kept.values())
 
 
 def save(fig, path: str | Path, svg: bool = False, dpi: int = DEFAULT_DPI) -> Path:

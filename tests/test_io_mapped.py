@@ -5,8 +5,10 @@ text variant the loader accepts, the same messages, and no mapping left once a r
 
 from __future__ import annotations
 
+import gc
 import mmap
 import os
+import time
 from pathlib import Path
 
 import numpy as np
@@ -132,8 +134,13 @@ def test_a_loaded_record_keeps_no_mapping_of_its_file(tmp_path):
     f = tmp_path / "run.csv"
     f.write_text("time,Fx\n" + "\n".join(f"{i * 0.1:.1f},{i}" for i in range(5000)) + "\n")
     rec = load_record(f)
-    maps = Path("/proc/self/maps").read_text()
-    assert os.fspath(f.resolve()) not in maps
+    # the record holds no reference to the map; pyarrow's reader threads may let go of their
+    # view of it a moment after read_csv returns (seen once in CI, on a busy machine)
+    name, deadline = os.fspath(f.resolve()), time.monotonic() + 10.0
+    while name in Path("/proc/self/maps").read_text() and time.monotonic() < deadline:
+        gc.collect()
+        time.sleep(0.02)
+    assert name not in Path("/proc/self/maps").read_text()
     # a message that names a line reads the file again
     assert rec.provenance.line_at(0.2) == 4
 

@@ -16,6 +16,7 @@ import warnings
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
+from pmmkit._processes import caught_warnings, reissue, usable_cores
 from pmmkit.campaign.file import Condition
 from pmmkit.captive.kinematics import KINDS, PERIODIC_KINDS, motion_channels_present
 from pmmkit.conventions import parse_name
@@ -158,10 +159,7 @@ def _fork_is_safe() -> bool:
             and "fork" in multiprocessing.get_all_start_methods())
 
 
-def _usable_cores() -> int:
-    if hasattr(os, "sched_getaffinity"):
-        return len(os.sched_getaffinity(0))  # the cores this process may run on
-    return os.cpu_count() or 1
+_usable_cores = usable_cores  # (a module name: the tests set the count)
 
 
 def _idle_cores(cores: int) -> int:
@@ -313,8 +311,7 @@ def _worker_analyse(i: int) -> tuple:
         keep, res, msgs, dead = _analyse_one(run, rec, ship, condition, opts)
     if isinstance(keep, _Reprepare):
         keep = _REPREPARE  # (pickled it would carry the whole record back)
-    out = keep, res, msgs, dead, [(w.message, w.category, w.filename, w.lineno)
-                                  for w in caught]
+    out = keep, res, msgs, dead, caught_warnings(caught)
     del keep, res
     # a reference cycle left by a run holds its arrays until the collector's oldest
     # generation runs, rarely in a worker (a Motion and its cached prime states form one:
@@ -348,8 +345,7 @@ def _analyse_in_processes(pairs: Sequence, ship: Ship, condition, opts: dict,
                 run, rec = job[0][i]
                 out.append(_analyse_one(run, rec, ship, condition, opts))  # raises as serially
                 continue
-            for message, category, filename, lineno in caught:
-                warnings.warn_explicit(message, category, filename, lineno)
+            reissue(caught)
             if isinstance(keep, str):  # _REPREPARE
                 run, rec = job[0][i]
                 keep = _Reprepare(run, rec, ship, condition, opts)

@@ -1,15 +1,28 @@
 """What pmmkit's forked processes share (the analysis' worker processes,
 :mod:`pmmkit.derivatives.analysis`; the plot processes, :mod:`pmmkit.reporting.render` and
 :mod:`pmmkit.reporting.plot_process`): the cores this process may use, and the warnings of one
-process given again in another, where the caller's filters see them."""
+process given again in another, where the caller's filters see them; and large arrays handed
+from a worker to its parent through shared memory instead of a pipe."""
 
 from __future__ import annotations
 
+import contextlib
+import mmap
 import os
+import shutil
 import sys
+import tempfile
 import warnings
 
-__all__ = ["usable_cores", "caught_warnings", "reissue"]
+import numpy as np
+
+__all__ = ["usable_cores", "caught_warnings", "reissue", "shared_directory", "put_arrays",
+           "take_arrays"]
+
+#: Where :func:`shared_directory` makes its directory: Linux's shared-memory file system (RAM;
+#: a file there is mapped, not copied, by the process that reads it)
+SHM_ROOT = "/dev/shm"
+_ALIGN = 64
 
 
 def usable_cores() -> int:
@@ -47,3 +60,78 @@ def _module_of(filename: str):
         if getattr(module, "__file__", None) == filename:
             return module
     return None
+
+
+@contextlib.contextmanager
+def shared_directory():
+    """A new directory in shared memory (:data:`SHM_ROOT`) for :func:`put_arrays`, removed
+    with what is left in it on leaving; None where there is no such file system (the arrays
+    then go through the pipe as pickles).
+
+    A worker's result of ~10 MB pickled, written to the pipe, read and unpickled costs four
+    copies and fresh pages in both processes (measured: 0.3-0.4 s of the parent's CPU for the
+    330 MB of joint-fit rows of 30 yaw-with-drift runs, on the critical path); written once to
+    a file here and mapped by the parent it costs one copy.
+    """
+    path = None
+    if os.path.isdir(SHM_ROOT) and os.access(SHM_ROOT, os.W_OK | os.X_OK):
+        with contextlib.suppress(OSError):
+            path = tempfile.mkdtemp(prefix=f"pmmkit-{os.getpid()}-", dir=SHM_ROOT)
+    try:
+        yield path
+    finally:
+        if path is not None:
+            shutil.rmtree(path, ignore_errors=True)
+
+
+def put_arrays(arrays, directory: str) -> tuple | None:
+    """Write ``arrays`` (ndarrays) to one new file in ``directory`` for :func:`take_arrays`.
+
+    Returns
+    -------
+    tuple or None
+        (path, [(offset, dtype, shape) per array]), small to pickle; None when the file
+        could not be written whole (e.g. the file system is full: a container's /dev/shm is
+        often 64 MB), the partial file removed.
+    """
+    layout, off = [], 0
+    for a in arrays:
+        off = -(-off // _ALIGN) * _ALIGN
+        layout.append((off, a.dtype.str, a.shape))
+        off += a.nbytes
+    fd, path = tempfile.mkstemp(dir=directory, suffix=".arrays")
+    try:
+        with os.fdopen(fd, "wb", buffering=0) as f:
+            for (o, _, _), a in zip(layout, arrays):
+                if not a.nbytes:
+                    continue
+                f.seek(o)
+                # (written, not mapped: a full tmpfs raises ENOSPC here instead of SIGBUS)
+                f.write(memoryview(np.ascontiguousarray(a)).cast("B"))
+            if off > f.tell():
+                f.truncate(off)
+    except OSError:
+        with contextlib.suppress(OSError):
+            os.unlink(path)
+        return None
+    return path, layout
+
+
+def take_arrays(handle: tuple) -> list[np.ndarray]:
+    """The arrays of :func:`put_arrays`, read-only views of the file mapped into this process
+    (the file's name removed at once: its pages live as long as the arrays)."""
+    path, layout = handle
+    fd = os.open(path, os.O_RDONLY)
+    try:
+        size = os.fstat(fd).st_size
+        flags = mmap.MAP_SHARED | getattr(mmap, "MAP_POPULATE", 0)
+        mm = mmap.mmap(fd, size, flags=flags, prot=mmap.PROT_READ) if size else b""
+    finally:
+        os.close(fd)
+        os.unlink(path)
+    out = []
+    for off, dtype, shape in layout:
+        dt = np.dtype(dtype)
+        count = int(np.prod(shape, dtype=np.int64))
+        out.append(np.frombuffer(mm, dtype=dt, count=count, offset=off).reshape(shape))
+    return out

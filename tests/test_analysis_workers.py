@@ -249,3 +249,121 @@ def test_analyse_campaign_takes_the_workers_the_environment_sets(monkeypatch):
     assert calls == [2]
     assert _tables(one.results) == _tables(two.results)
     assert _children() == []
+
+
+@pytest.mark.slow
+def test_joint_fit_rows_come_back_through_shared_memory(campaign, monkeypatch, tmp_path):
+    # the time-domain yaw-drift runs' rows (~12 MB a run in a real campaign) are mapped from
+    # the workers' files, not pickled; the directory is gone afterwards, and the numbers are
+    # those of one process
+    from tests._snapshot import numbers
+
+    import pmmkit._processes as P
+
+    monkeypatch.setattr(P, "SHM_ROOT", str(tmp_path))
+    mapped = []
+    real = A._RowsOnly.unshare
+
+    def spy(self):
+        was = self._shared is not None
+        real(self)
+        if was:
+            mapped.append([rr.R for rr in self._joint_rows.values()])
+
+    monkeypatch.setattr(A._RowsOnly, "unshare", spy)
+    pairs, ship, cond = campaign
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        one = analyse_runs(pairs, ship, cond, warn=False)
+        two = analyse_runs(pairs, ship, cond, warn=False, workers=2)
+    n_td = sum(1 for r in two.runs if r.kind == "yaw_drift" and r.method == "time_domain")
+    assert n_td >= 2 and len(mapped) == n_td
+    for carriage, total in mapped:
+        assert carriage is total  # (one array, as in the worker)
+        assert not carriage.flags.writeable and not carriage.flags.owndata
+    assert numbers(one) == numbers(two) and _tables(one) == _tables(two)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_full_shared_memory_leaves_the_rows_to_the_pipe(campaign, monkeypatch):
+    # a container's /dev/shm is often 64 MB: a file that cannot be written whole is removed
+    # and the rows are pickled as before, with the same numbers
+    import pmmkit._processes as P
+    from tests._snapshot import numbers
+
+    def full(arrays, directory):
+        return None
+
+    monkeypatch.setattr(A, "put_arrays", full)
+    pairs, ship, cond = campaign
+    td = [p for p in pairs if p[0].kind == "yaw_drift"]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        one = analyse_runs(td, ship, cond, warn=False)
+        two = analyse_runs(td, ship, cond, warn=False, workers=2)
+    assert numbers(one) == numbers(two)
+    assert P.put_arrays is not full
+
+
+def test_put_and_take_arrays_round_trip(tmp_path):
+    import errno
+
+    import numpy as np
+
+    import pmmkit._processes as P
+
+    a = np.arange(12.0).reshape(3, 4)
+    b = np.array([1, 2, 3], dtype=np.int32)
+    c = np.empty((0, 5))
+    h = P.put_arrays([a, b, c, a[:, 1]], str(tmp_path))
+    assert h is not None and len(list(tmp_path.iterdir())) == 1
+    ra, rb, rc, rcol = P.take_arrays(h)
+    assert list(tmp_path.iterdir()) == []  # (the name removed once mapped)
+    np.testing.assert_array_equal(ra, a)
+    np.testing.assert_array_equal(rb, b)
+    np.testing.assert_array_equal(rcol, a[:, 1])
+    assert rb.dtype == np.int32 and rc.shape == (0, 5) and not ra.flags.writeable
+    assert all(off % 64 == 0 for off, _, _ in h[1])
+
+    class Full:  # a file system that fills up part way through
+        def __init__(self, f):
+            self.f, self.n = f, 0
+
+        def __getattr__(self, k):
+            return getattr(self.f, k)
+
+        def __enter__(self):
+            return self
+
+        def __exit__(self, *exc):
+            self.f.close()
+
+        def write(self, data):
+            self.n += 1
+            if self.n > 1:
+                raise OSError(errno.ENOSPC, "No space left on device")
+            return self.f.write(data)
+
+    import os
+
+    real = os.fdopen
+    P_os = P.os
+    try:
+        P_os.fdopen = lambda fd, *a, **k: Full(real(fd, *a, **k))
+        assert P.put_arrays([a, b], str(tmp_path)) is None
+    finally:
+        P_os.fdopen = real
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_shared_directory_is_removed_and_absent_without_shm(tmp_path, monkeypatch):
+    import pmmkit._processes as P
+
+    monkeypatch.setattr(P, "SHM_ROOT", str(tmp_path))
+    with P.shared_directory() as d:
+        assert d is not None and Path(d).parent == tmp_path
+        (Path(d) / "left.arrays").write_bytes(b"x")
+    assert list(tmp_path.iterdir()) == []
+    monkeypatch.setattr(P, "SHM_ROOT", str(tmp_path / "missing"))
+    with P.shared_directory() as d:
+        assert d is None

@@ -1,4 +1,4 @@
-"""The pmmkit program's allocator settings (pmmkit.cli._malloc): glibc's mallopt where it is
+"""The pmmkit program's allocator settings (pmmkit._malloc): glibc's mallopt where it is
 glibc and the user has not set malloc's variables, nothing anywhere else."""
 
 from __future__ import annotations
@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from pmmkit.cli import _malloc
+from pmmkit import _malloc
 
 
 class _FakeLibc:
@@ -88,7 +88,7 @@ def test_only_the_program_tunes_its_allocator(monkeypatch):
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="glibc's mallopt")
 def test_the_real_call_in_a_fresh_process():
     code = ("import os; os.environ.pop('MALLOC_TRIM_THRESHOLD_', None); "
-            "from pmmkit.cli._malloc import tune_allocator, _glibc; "
+            "from pmmkit._malloc import tune_allocator, _glibc; "
             "print(tune_allocator({}) == (_glibc() is not None))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          timeout=120)

@@ -22,7 +22,7 @@ STAGES = (
     # vocabulary and physics, flat modules
     ("errors", "constants", "units", "limits", "kinds", "conventions", "ship", "record", "waves",
      "shallow_water", "water", "tank", "datasets", "outputs", "_json", "_format", "_validate",
-     "_provenance", "_progress", "_lazy", "_processes"),
+     "_provenance", "_progress", "_lazy", "_processes", "_malloc"),
     ("fitting",),
     ("io",),
     ("seakeeping",),

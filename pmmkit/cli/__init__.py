@@ -165,7 +165,7 @@ def main(argv: list[str] | None = None) -> int:
     """Run the CLI; returns the exit status (0 ok, 2 user error, :data:`EXIT_BUG` a bug).
 
     ``argv`` None (the ``pmmkit`` program, ``python -m pmmkit``): the arguments of the process,
-    whose C allocator is then tuned (:mod:`pmmkit.cli._malloc`); a list (a call from Python):
+    whose C allocator is then tuned (:mod:`pmmkit._malloc`); a list (a call from Python):
     those arguments, and the caller's allocator is left alone.
     """
     _idle_blas_threads_sleep()
@@ -184,7 +184,7 @@ def main(argv: list[str] | None = None) -> int:
     from pmmkit import _provenance
 
     if argv is None:  # the program itself (not a call from Python): it owns its allocator
-        from pmmkit.cli._malloc import tune_allocator
+        from pmmkit._malloc import tune_allocator
 
         tune_allocator()
         # One command's batches (a Monte Carlo of a few hundred draws) do not pay for loading

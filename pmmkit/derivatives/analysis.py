@@ -16,7 +16,11 @@ import warnings
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 
-from pmmkit._processes import caught_warnings, reissue, usable_cores
+import numpy as np
+
+from pmmkit._malloc import tune_allocator
+from pmmkit._processes import (caught_warnings, put_arrays, reissue, shared_directory,
+                               take_arrays, usable_cores)
 from pmmkit.campaign.file import Condition
 from pmmkit.captive.kinematics import KINDS, PERIODIC_KINDS, motion_channels_present
 from pmmkit.conventions import parse_name
@@ -97,9 +101,41 @@ class _RowsOnly:
     rows in both normalisations (:func:`pmmkit.derivatives.timedomain._run_rows`, built), not
     the samples, forces and motion they were built from (freed with the run)."""
 
+    #: the arrays of the rows objects handed over through shared memory (the rest pickled)
+    _ARRAYS = ("R", "w", "speed")
+
     def __init__(self, prep):
         self.label, self.kind = prep.label, prep.kind
         self._joint_rows = prep.__dict__["_joint_rows"]
+        self._shared = None
+
+    def share(self, directory: str) -> None:
+        """In a worker: move the rows' arrays to a file in ``directory`` (left to be pickled
+        when it cannot be written); :meth:`unshare` in the caller maps them back."""
+        arrays, where = [], []
+        for key, rr in self._joint_rows.items():
+            for name in self._ARRAYS:
+                a = getattr(rr, name, None)
+                if isinstance(a, np.ndarray):
+                    i = next((j for j, b in enumerate(arrays) if b is a), None)
+                    if i is None:  # (the total-speed rows share the carriage rows' R and w)
+                        i = len(arrays)
+                        arrays.append(a)
+                    where.append((key, name, i))
+        handle = put_arrays(arrays, directory) if arrays else None
+        if handle is not None:
+            for key, name, _ in where:
+                setattr(self._joint_rows[key], name, None)
+            self._shared = handle, where
+
+    def unshare(self) -> None:
+        """In the caller: the rows' arrays mapped from the worker's file (read-only)."""
+        if self._shared is not None:
+            handle, where = self._shared
+            arrays = take_arrays(handle)
+            for key, name, i in where:
+                setattr(self._joint_rows[key], name, arrays[i])
+            self._shared = None
 
 
 class _Reprepare:
@@ -296,6 +332,7 @@ _REPREPARE = "reprepare"  # a _Reprepare marker: rebuilt by the caller around it
 def _worker_start(job: tuple) -> None:
     global _WORKER_JOB
     _WORKER_JOB = job
+    tune_allocator()  # (the worker is pmmkit's own process, like the program's)
     # the inherited objects out of the collector's sight: its passes then neither walk them
     # nor write their headers (which would copy their pages from the caller's)
     gc.freeze()
@@ -304,13 +341,15 @@ def _worker_start(job: tuple) -> None:
 def _worker_analyse(i: int) -> tuple:
     """In a worker process: :func:`_analyse_one` of the job's run ``i``, with the warnings it
     raised (message, category, file, line), for the caller to raise again in run order."""
-    pairs, ship, condition, opts = _WORKER_JOB
+    pairs, ship, condition, opts, shared = _WORKER_JOB
     run, rec = pairs[i]
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")  # all of them reach the caller, whose filters decide
         keep, res, msgs, dead = _analyse_one(run, rec, ship, condition, opts)
     if isinstance(keep, _Reprepare):
         keep = _REPREPARE  # (pickled it would carry the whole record back)
+    elif isinstance(keep, _RowsOnly) and shared is not None:
+        keep.share(shared)  # (~12 MB of rows a run: mapped by the caller, not pickled)
     out = keep, res, msgs, dead, caught_warnings(caught)
     del keep, res
     # a reference cycle left by a run holds its arrays until the collector's oldest
@@ -332,26 +371,29 @@ def _analyse_in_processes(pairs: Sequence, ship: Ship, condition, opts: dict,
     in this process, so the first failing run in order raises as it does serially, with its
     own traceback and warnings. The pool is shut down (its processes joined) on every way out.
     """
-    job = (list(pairs), ship, condition, opts)
     out = []
-    pool = ProcessPoolExecutor(max_workers=workers, mp_context=multiprocessing.get_context("fork"),
-                               initializer=_worker_start, initargs=(job,))
-    try:
-        futures = [pool.submit(_worker_analyse, i) for i in range(len(job[0]))]
-        for i, fut in enumerate(futures):
-            try:
-                keep, res, msgs, dead, caught = fut.result()
-            except Exception:
+    with shared_directory() as shared:  # (removed on the way out with what was not mapped)
+        job = (list(pairs), ship, condition, opts, shared)
+        pool = ProcessPoolExecutor(max_workers=workers,
+                                   mp_context=multiprocessing.get_context("fork"),
+                                   initializer=_worker_start, initargs=(job,))
+        try:
+            futures = [pool.submit(_worker_analyse, i) for i in range(len(job[0]))]
+            for i, fut in enumerate(futures):
                 run, rec = job[0][i]
-                out.append(_analyse_one(run, rec, ship, condition, opts))  # raises as serially
-                continue
-            reissue(caught)
-            if isinstance(keep, str):  # _REPREPARE
-                run, rec = job[0][i]
-                keep = _Reprepare(run, rec, ship, condition, opts)
-            out.append((keep, res, msgs, dead))
-    finally:
-        pool.shutdown(wait=True, cancel_futures=True)
+                try:
+                    keep, res, msgs, dead, caught = fut.result()
+                    if isinstance(keep, _RowsOnly):
+                        keep.unshare()
+                except Exception:  # (raises here as serially, or gives the same result)
+                    out.append(_analyse_one(run, rec, ship, condition, opts))
+                    continue
+                reissue(caught)
+                if isinstance(keep, str):  # _REPREPARE
+                    keep = _Reprepare(run, rec, ship, condition, opts)
+                out.append((keep, res, msgs, dead))
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
     return out
 
 

@@ -12,8 +12,11 @@ in one process and none in another.
 
 :func:`tune_allocator` sets both thresholds from the start to where glibc's own rule takes them
 at most: ``M_MMAP_THRESHOLD`` 32 MB and ``M_TRIM_THRESHOLD`` 64 MB (``mallopt``). The process
-then keeps up to 64 MB of freed memory for its next arrays. The CLI owns its process and calls
-it; the library never does (a program that imports pmmkit keeps its own allocator settings). It
+then keeps up to 64 MB of freed memory for its next arrays. It is called in processes pmmkit
+owns: the ``pmmkit`` program, and the analysis' forked worker processes
+(:mod:`pmmkit.derivatives.analysis`, gone with their pool; measured there: 0.85-0.9x their
+CPU time with default thresholds). The library never calls it in its caller's process (a
+program that imports pmmkit keeps its own allocator settings). It
 is a no-op where the C library is not glibc (macOS, Windows, musl), and when the environment
 sets glibc's malloc variables (``MALLOC_MMAP_THRESHOLD_``, ``MALLOC_TRIM_THRESHOLD_``,
 ``MALLOC_TOP_PAD_``, ``MALLOC_MMAP_MAX_`` or a ``glibc.malloc`` tunable in ``GLIBC_TUNABLES``):

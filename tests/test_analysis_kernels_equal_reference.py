@@ -192,6 +192,51 @@ def test_harmonic_rows_equal_the_complex_recurrence():
     assert names[-1] == "wave1_sin"
 
 
+@pytest.mark.parametrize("shift", [0.0, 0.37, -2.9, 40.0])
+def test_harmonic_rows_from_a_shifted_drive_equal_cos_and_sin(shift):
+    # the measured motion's phase reference is the stated one shifted by the drive's offset:
+    # its first harmonic is the nominal drive's cos/sin rotated, not computed again
+    t = np.sort(np.random.default_rng(7).uniform(0, 200, 5000))
+    omega, t_ref, K = 0.47, 1.3, 7
+    trig = ((omega, t_ref), np.cos(omega * (t - t_ref)), np.sin(omega * (t - t_ref)))
+    t0 = t_ref + shift
+    R, _ = harmonic_rows(t, omega, K, t0, _trig=trig)
+    direct, _ = harmonic_rows(t, omega, K, t0)
+    if shift == 0.0:
+        np.testing.assert_array_equal(R, direct)
+    # against cos/sin of the phase in extended precision: as near as the direct rows (both
+    # carry the ~1e-14 rounding of a phase of up to ~100 rad, times k)
+    ph = np.longdouble(omega) * (t.astype(np.longdouble) - np.longdouble(t0))
+    for k in range(1, K + 1):
+        for row, f in ((2 * k - 1, np.cos), (2 * k, np.sin)):
+            exact = f(k * ph).astype(float)
+            err, err_direct = (np.max(np.abs(a[row] - exact)) for a in (R, direct))
+            assert err <= 1.5 * err_direct + 1e-15 and err < 2e-14 * k
+    other = ((omega * 1.01, t_ref), trig[1], trig[2])  # another frequency: not used
+    np.testing.assert_array_equal(harmonic_rows(t, omega, K, t0, _trig=other)[0], direct)
+
+
+@pytest.mark.parametrize("K", [1, 2, 4, 7])
+def test_motion_basis_gram_from_harmonic_sums_equals_the_plain_gram(K):
+    # the Gram of 1, t, cos(k w tau), sin(k w tau) from sums of cos(m w tau), sin(m w tau)
+    # (product-to-sum identities) against the plain weighted Gram of the same rows
+    from pmmkit.captive.kinematics import _Basis, _basis_gram
+
+    rng = np.random.default_rng(K)
+    t = np.sort(rng.uniform(3.0, 110.0, 40000))  # jittered steps, not whole periods
+    w = rng.uniform(0.5, 1.5, t.size) * np.gradient(t)
+    b = _Basis(t, w, 0.47, 2.3, K)
+    G = _basis_gram(b.R, w, K)
+    plain = (b.R * w) @ b.R.T
+    np.testing.assert_array_equal(G, G.T)
+    # each entry to 1e-13 of the sum of |products| it is made of
+    scale = np.abs(b.R * w) @ np.abs(b.R).T
+    assert np.max(np.abs(G - plain) / scale) < 1e-13
+    Ginv = np.linalg.inv(plain)
+    assert np.max(np.abs(b.Ginv @ plain - np.eye(2 + 2 * K))) < 1e-9
+    np.testing.assert_allclose(b.Ginv, Ginv, rtol=0, atol=1e-9 * np.max(np.abs(Ginv)))
+
+
 @pytest.mark.slow
 def test_thread_count_changes_nothing(monkeypatch):
     from pmmkit.derivatives import analyse_runs

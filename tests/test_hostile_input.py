@@ -301,9 +301,13 @@ def test_dead_moment_channel_refuses_the_n_derivatives_only(tmp_path, cli):
     assert not any(n.startswith("N") for n in names)
     refused = {r.name for r in dead.results.refused if "channel N is constant" in r.reason}
     assert {"Nv", "Nvdot"} <= refused
-    # the other channels are analysed exactly as with the channel intact
+    # the other channels are analysed as with the channel intact, to rounding: without N the
+    # channels share their HAC passes in other groups (its sums in another order: standard
+    # errors, and through them the combination's weights, move by ~1e-16 relative)
     for d in dead.results.derivatives:
-        assert d.value == ref.results.get(d.name, d.source).value
+        r = ref.results.get(d.name, d.source)
+        assert d.value == pytest.approx(r.value, rel=1e-12, abs=0)
+        assert d.std_error == pytest.approx(r.std_error, rel=1e-12, abs=0)
     assert any("channel N is constant" in m for m in dead.warnings)  # -> derivatives.json
     with pytest.warns(PmmkitWarning, match="channel N is constant"):
         rc, _, err = cli(["analyze", dead_camp, "--out", tmp_path / "o", "--no-plots"])

@@ -231,18 +231,33 @@ def fill_harmonics(t: np.ndarray, omega: float, t0: float, cos_rows, sin_rows,
     """Write cos(k w tau) into ``cos_rows[k-1]`` and sin(k w tau) into ``sin_rows[k-1]``,
     k = 1..K, tau = t - t0 (in place).
 
-    The first harmonic is ``trig = ((omega, t0), cos, sin)`` when given for these samples (the
-    nominal motion computes it), else cos/sin of w tau; harmonics 2..K follow by repeated
-    rotation (complex multiplication by e^{i w tau}), so the rounding error grows like k eps.
+    The first harmonic is taken from ``trig = ((omega, t_ref), cos, sin)`` of w (t - t_ref)
+    when given for these samples (the nominal motion computes it): as it is for t_ref = t0,
+    else rotated by w (t0 - t_ref) (the measured motion's phase reference is the stated one
+    shifted by the drive's phase offset; four products per sample instead of a cos and a sin,
+    ~10x dearer, and the same numbers to a few eps). Without it, cos/sin of w tau. Harmonics
+    2..K follow by repeated rotation (complex multiplication by e^{i w tau}), so the rounding
+    error grows like k eps.
     """
     c1, s1 = cos_rows[0], sin_rows[0]
-    if trig is not None and trig[0] == (omega, t0) and trig[1].shape == t.shape:
-        c1[:], s1[:] = trig[1], trig[2]
+    tmp = np.empty_like(c1)
+    if trig is not None and trig[0][0] == omega and trig[1].shape == t.shape:
+        t_ref, c, s_ = trig[0][1], trig[1], trig[2]
+        if t_ref == t0:
+            c1[:], s1[:] = c, s_
+        else:  # cos(a - d) = cos a cos d + sin a sin d, sin(a - d) = sin a cos d - cos a sin d
+            d = omega * (t0 - t_ref)
+            cd, sd = math.cos(d), math.sin(d)
+            np.multiply(c, cd, out=c1)
+            np.multiply(s_, sd, out=tmp)
+            c1 += tmp
+            np.multiply(s_, cd, out=s1)
+            np.multiply(c, sd, out=tmp)
+            s1 -= tmp
     else:
         ph = omega * (t - t0)
         np.cos(ph, out=c1)
         np.sin(ph, out=s1)
-    tmp = np.empty_like(c1)
     for k in range(1, len(cos_rows)):
         c, s_ = cos_rows[k - 1], sin_rows[k - 1]
         co, so = cos_rows[k], sin_rows[k]

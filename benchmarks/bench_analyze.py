@@ -409,10 +409,13 @@ def memory(toml: str, variant: str) -> dict:
 
 # ---------------------------------------------------------------------------------------
 # A/B against another source tree (the old code): the same records, alternated subprocesses
-def analysis_child(toml: str, variant: str, repeat: str) -> None:
+def analysis_child(toml: str, variant: str, repeat: str, workers: str = "1") -> None:
     """In a fresh process on whichever pmmkit is on the path: the records loaded once, then
-    ``analyse_runs`` on them ``repeat`` times (printed as JSON: every wall time and CPU time of
-    the process, s)."""
+    ``analyse_runs`` on them ``repeat`` times, with ``workers`` processes (1: the call without
+    the argument, which old trees do not have). Printed as JSON: every wall time and CPU time
+    (this process and its workers), s."""
+    import resource
+
     from pmmkit.campaign import load_campaign
     from pmmkit.derivatives import analyse_runs
 
@@ -421,39 +424,50 @@ def analysis_child(toml: str, variant: str, repeat: str) -> None:
     except ImportError:
         from pmmkit.study import analysis_options
 
+    def cpu_all():
+        a, b = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
+        return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
+
     warnings.simplefilter("ignore")
     camp = load_campaign(toml)
     pairs = [(r, r.load()) for r in camp.runs]
     opts = analysis_options(camp, {"prefer_measured": False} if variant == "nominal" else {})
+    if int(workers) > 1:
+        opts["workers"] = int(workers)
     times, cpu = [], []
     for _ in range(int(repeat)):
-        t0, c0 = time.perf_counter(), time.process_time()
+        t0, c0 = time.perf_counter(), cpu_all()
         res = analyse_runs(pairs, camp.ship, camp.condition, **opts)
-        cpu.append(time.process_time() - c0)
+        cpu.append(cpu_all() - c0)
         times.append(time.perf_counter() - t0)
         del res
     print(json.dumps({"times": times, "cpu": cpu}))
 
 
-def ab_analysis(toml: str, variant: str, trees: dict[str, str], rounds: int,
+def ab_analysis(toml: str, variant: str, trees: dict[str, tuple], rounds: int,
                 repeat: int) -> dict:
-    """Analysis CPU time of each tree (name -> source directory) on the same records, in
-    subprocesses with PYTHONPATH to each tree, alternated ``rounds`` times (A B A B ...); per
-    round the least of ``repeat`` analyses. Returns per tree the per-round least times and the
-    per-round ratios to the first tree."""
+    """Analysis CPU and wall time of each tree (name -> (source directory, workers)) on the
+    same records, in subprocesses with PYTHONPATH to each tree, alternated ``rounds`` times
+    (A B A B ...); per round the least of ``repeat`` analyses. Returns per tree the per-round
+    least CPU times (``times``) and wall times (``wall``), and the per-round ratios of both
+    to the first tree (``ratios``, ``wall_ratios``)."""
     per: dict[str, list[float]] = {k: [] for k in trees}
+    wall: dict[str, list[float]] = {k: [] for k in trees}
     for _ in range(rounds):
-        for name, tree in trees.items():
+        for name, (tree, workers) in trees.items():
             env = dict(os.environ, PYTHONPATH=str(tree))
             p = subprocess.run([sys.executable, __file__, "--_analysis", toml, variant,
-                                str(repeat)], capture_output=True, text=True, check=True,
-                               env=env, cwd=str(tree))
-            # CPU time of the process (all its threads): on a shared machine the wall time
-            # counts the other jobs too
-            per[name].append(min(json.loads(p.stdout.strip().splitlines()[-1])["cpu"]))
+                                str(repeat), str(workers)], capture_output=True, text=True,
+                               check=True, env=env, cwd=str(tree))
+            out = json.loads(p.stdout.strip().splitlines()[-1])
+            # CPU time of the process (all its threads and workers): on a shared machine the
+            # wall time counts the other jobs too
+            per[name].append(min(out["cpu"]))
+            wall[name].append(min(out["times"]))
     first = next(iter(trees))
-    return {"times": per, "ratios": {k: [b / a for a, b in zip(per[first], v)]
-                                     for k, v in per.items()}}
+    return {"times": per, "wall": wall,
+            "ratios": {k: [b / a for a, b in zip(per[first], v)] for k, v in per.items()},
+            "wall_ratios": {k: [b / a for a, b in zip(wall[first], v)] for k, v in wall.items()}}
 
 
 # ---------------------------------------------------------------------------------------
@@ -604,27 +618,26 @@ def _malloc_env() -> str:
 
 def ab_report(ab: dict, args) -> str:
     names = list(args.trees)
-    which = ", ".join(f"`{n}` = commit {_commit(t)}" for n, t in args.trees.items())
+    which = ", ".join(f"`{n}` = commit {_commit(t)}" for n, (t, _) in args.trees.items()
+                      if "workers" not in n)
     lines = ["", f"A/B of the analysis alone (`analyse_runs` on the loaded records, CSV layout; "
                  f"{which} with the changes of this work), each tree in its own process, "
                  f"{args.ab_rounds} alternated rounds, "
-                 f"per round the least CPU time (time.process_time) of {args.repeat}; "
+                 f"per round the least CPU time (this process and its workers) and the least "
+                 f"wall time of {args.repeat}; "
                  f"glibc malloc variables: {_malloc_env()}; the median of the rounds and of the "
-                 f"per-round ratios to `{names[0]}` (target <= 1.00):", "",
-             "| motion | " + " | ".join(f"{n} s" for n in names) + " | "
-             + " | ".join(f"{n} / {names[0]}" for n in names[1:])
-             + (f" | {names[-1]} / {names[1]}" if len(names) > 2 else "") + " |",
-             "|---|" + "---:|" * (2 * len(names) - 1 + (len(names) > 2))]
-    for v, r in ab.items():
-        med = {n: float(np.median(r["times"][n])) for n in names}
-        rat = {n: float(np.median(r["ratios"][n])) for n in names[1:]}
-        last = ""
-        if len(names) > 2:  # the last tree against the second (this work against its start)
-            a, b = r["times"][names[1]], r["times"][names[-1]]
-            last = f" | {float(np.median([y / x for x, y in zip(a, b)])):.2f}"
-        lines.append(f"| {v} | " + " | ".join(f"{med[n]:.3f}" for n in names) + " | "
-                     + " | ".join(f"{rat[n]:.2f}" for n in names[1:]) + last + " |")
-    return "\n".join(lines) + "\n"
+                 f"per-round ratios to `{names[0]}` (target <= 1.00):", ""]
+    for key, rkey, what in (("times", "ratios", "CPU"), ("wall", "wall_ratios", "wall")):
+        lines += ["| motion | " + " | ".join(f"{n} {what} s" for n in names) + " | "
+                  + " | ".join(f"{n} / {names[0]}" for n in names[1:]) + " |",
+                  "|---|" + "---:|" * (2 * len(names) - 1)]
+        for v, r in ab.items():
+            med = {n: float(np.median(r[key][n])) for n in names}
+            rat = {n: float(np.median(r[rkey][n])) for n in names[1:]}
+            lines.append(f"| {v} | " + " | ".join(f"{med[n]:.3f}" for n in names) + " | "
+                         + " | ".join(f"{rat[n]:.2f}" for n in names[1:]) + " |")
+        lines.append("")
+    return "\n".join(lines)
 
 
 # ---------------------------------------------------------------------------------------
@@ -730,7 +743,9 @@ def main(argv=None) -> int:
     ap.add_argument("--workers-ab", type=int, metavar="N",
                     help="only: N worker processes against one, alternated")
     ap.add_argument("--_memory", nargs=3, help=argparse.SUPPRESS)
-    ap.add_argument("--_analysis", nargs=3, help=argparse.SUPPRESS)
+    ap.add_argument("--ab-workers", type=int, default=2, metavar="N",
+                    help="with --ab: this tree also with N worker processes (1: not)")
+    ap.add_argument("--_analysis", nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
     if args._memory:
         memory_child(*args._memory)
@@ -757,8 +772,11 @@ def main(argv=None) -> int:
     if args.ab:
         # the first tree is the baseline; each tree named by its commit
         olds = [str(Path(a).resolve()) for a in args.ab.split(",")]
-        args.trees = {f"{_commit(t)}": t for t in olds}
-        args.trees["this tree"] = str(HERE.parent)
+        args.trees = {f"{_commit(t)}": (t, 1) for t in olds}
+        args.trees["this tree"] = (str(HERE.parent), 1)
+        if args.ab_workers > 1:  # the same tree with worker processes (wall time)
+            args.trees[f"this tree, {args.ab_workers} workers"] = (str(HERE.parent),
+                                                                   args.ab_workers)
         for v in ("measured", "nominal"):
             ab[v] = ab_analysis(tomls["csv"], v, args.trees, args.ab_rounds, args.repeat)
             print("A/B", v, json.dumps(ab[v]), flush=True)

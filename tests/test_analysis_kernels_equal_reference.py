@@ -218,23 +218,44 @@ def test_harmonic_rows_from_a_shifted_drive_equal_cos_and_sin(shift):
 
 @pytest.mark.parametrize("K", [1, 2, 4, 7])
 def test_motion_basis_gram_from_harmonic_sums_equals_the_plain_gram(K):
-    # the Gram of 1, t, cos(k w tau), sin(k w tau) from sums of cos(m w tau), sin(m w tau)
-    # (product-to-sum identities) against the plain weighted Gram of the same rows
-    from pmmkit.captive.kinematics import _Basis, _basis_gram
+    # the motion basis 1, t, cos(k w tau), sin(k w tau): its Gram from sums of cos(m w tau),
+    # sin(m w tau) (product-to-sum identities) against the plain weighted Gram of its rows
+    from pmmkit.captive.kinematics import _Basis
 
     rng = np.random.default_rng(K)
     t = np.sort(rng.uniform(3.0, 110.0, 40000))  # jittered steps, not whole periods
     w = rng.uniform(0.5, 1.5, t.size) * np.gradient(t)
     b = _Basis(t, w, 0.47, 2.3, K)
-    G = _basis_gram(b.R, w, K)
     plain = (b.R * w) @ b.R.T
-    np.testing.assert_array_equal(G, G.T)
-    # each entry to 1e-13 of the sum of |products| it is made of
-    scale = np.abs(b.R * w) @ np.abs(b.R).T
-    assert np.max(np.abs(G - plain) / scale) < 1e-13
     Ginv = np.linalg.inv(plain)
     assert np.max(np.abs(b.Ginv @ plain - np.eye(2 + 2 * K))) < 1e-9
     np.testing.assert_allclose(b.Ginv, Ginv, rtol=0, atol=1e-9 * np.max(np.abs(Ginv)))
+
+
+@pytest.mark.parametrize("K, extra, m, cycles", [(1, 0, 1, 1), (3, 0, 3, 7), (4, 2, 3, 6),
+                                                 (7, 0, 0, 3), (5, 4, 2, 1)])
+def test_harmonic_slice_grams_equal_the_plain_grams(K, extra, m, cycles):
+    # rows 1, cos/sin of harmonics 1..K (interleaved, as harmonic_rows), other sinusoids and
+    # channels, per cycle; and another row order (harmonics apart, the constant not first)
+    from pmmkit.fitting.harmonics import harmonic_slice_grams
+
+    rng = np.random.default_rng(10 * K + m)
+    t = np.sort(rng.uniform(0.0, 90.0, 30000))
+    w = rng.uniform(0.5, 1.5, t.size) * np.gradient(t)
+    R, _ = harmonic_rows(t, 0.47, K, 1.7, {f"e{i}": 1.3 + 0.4 * i for i in range(extra // 2)})
+    R = np.vstack([R, rng.standard_normal((m, t.size)) * 40.0 + 3.0])
+    bounds = np.linspace(0, t.size, cycles + 1).astype(int)
+    G = harmonic_slice_grams(R, w, bounds, 0, range(1, 2 * K, 2), range(2, 2 * K + 1, 2))
+    plain = slice_grams_t(R, w, bounds)
+    np.testing.assert_array_equal(G, G.transpose(0, 2, 1))
+    for s_ in range(cycles):
+        sl = slice(bounds[s_], bounds[s_ + 1])
+        scale = np.abs(R[:, sl] * w[sl]) @ np.abs(R[:, sl]).T
+        assert np.max(np.abs(G[s_] - plain[s_]) / scale) < 1e-13 * K
+    order = rng.permutation(R.shape[0])  # the same rows in another order
+    inv = np.argsort(order)
+    G2 = harmonic_slice_grams(R[order], w, bounds, inv[0], inv[1:2 * K:2], inv[2:2 * K + 1:2])
+    np.testing.assert_allclose(G2[:, inv[:, None], inv[None, :]], G, rtol=1e-13, atol=1e-13)
 
 
 @pytest.mark.slow

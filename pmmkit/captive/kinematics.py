@@ -51,9 +51,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pmmkit.errors import InputError
-from pmmkit.fitting._rows import cols_dot, cross_rows, dot, matmul_cols, slice_grams_t
+from pmmkit.fitting._rows import cols_dot, dot, matmul_cols, slice_grams_t
 from pmmkit.fitting.cyclefit import trapezoid_weights
-from pmmkit.fitting.harmonics import fill_harmonics
+from pmmkit.fitting.harmonics import fill_harmonics, harmonic_slice_grams
 from pmmkit.kinds import PERIODIC_KINDS, TEST_KINDS
 
 __all__ = ["Motion", "nominal_motion", "measured_motion", "motion_channels_present",
@@ -377,55 +377,16 @@ class _Basis:
         self.tc = R[1]
         self.w = w
         self.wsum = float(w.sum())
-        G = _basis_gram(R, w, n_harm) if n_harm else slice_grams_t(R, w, (0, n))[0]
+        # (the harmonic block from sums of harmonics: 4 weighted rows, not 2 + 2K)
+        G = (harmonic_slice_grams(R, w, (0, n), 0, range(2, 2 + n_harm),
+                                  range(2 + n_harm, 2 + 2 * n_harm))[0] if n_harm
+             else slice_grams_t(R, w, (0, n))[0])
         d = np.sqrt(np.diag(G))
         self.Ginv = np.linalg.pinv(G / np.outer(d, d)) / np.outer(d, d)
 
     def fit(self, y) -> "_SmoothFit":
         y = np.asarray(y, dtype=float)
         return _SmoothFit(self, self.Ginv @ cols_dot(self.R, self.w * y), y)
-
-
-def _basis_gram(R: np.ndarray, w: np.ndarray, K: int) -> np.ndarray:
-    """Weighted Gram ``R diag(w) R^T`` of the rows 1, t - t_mid, cos(k w tau), sin(k w tau)
-    (k = 1..K) of :class:`_Basis`, from four weighted sums per row instead of one per pair.
-
-    The products of two harmonics are harmonics (cos a cos b = (cos(a - b) + cos(a + b)) / 2,
-    ...), so the harmonic block needs only C_m = sum w cos(m w tau) and S_m = sum w sin(m w tau),
-    m = 0..2K: those up to K are the rows times w, those above are sums of products with the
-    K-th harmonic (cos((K + i) a) = cos(K a) cos(i a) - sin(K a) sin(i a)). One product
-    R @ [w, w t, w cos(K w tau), w sin(K w tau)] (4 columns, not 2 + 2K) gives them all and
-    the rows of 1 and t. The rows are cos/sin by rotation (:func:`fill_harmonics`), equal to
-    them to ~k eps, so this Gram is that of the rows to ~K eps of sum w.
-    """
-    n = R.shape[1]
-    c, s = slice(2, 2 + K), slice(2 + K, 2 + 2 * K)
-    Wt = np.empty((4, n))
-    Wt[0] = w
-    np.multiply(w, R[1], out=Wt[1])
-    np.multiply(w, R[1 + K], out=Wt[2])   # w cos(K w tau)
-    np.multiply(w, R[1 + 2 * K], out=Wt[3])  # w sin(K w tau)
-    P = cross_rows(R.T, Wt.T)  # (2 + 2K, 4)
-    C = np.empty(2 * K + 1)
-    S = np.empty(2 * K + 1)
-    C[0], S[0] = P[0, 0], 0.0
-    C[1:K + 1], S[1:K + 1] = P[c, 0], P[s, 0]
-    C[K + 1:] = P[c, 2] - P[s, 3]
-    S[K + 1:] = P[c, 3] + P[s, 2]
-    j = np.arange(1, K + 1)
-    dif = j[:, None] - j[None, :]
-    tot = j[:, None] + j[None, :]
-    Cd, Ct = C[np.abs(dif)], C[tot]
-    Sd = np.sign(dif) * S[np.abs(dif)]  # S_{j-k}, odd in j - k
-    G = np.empty((2 + 2 * K, 2 + 2 * K))
-    G[:2, :] = P[:, :2].T
-    G[:, :2] = P[:, :2]
-    G[1, 0] = G[0, 1]  # (sum w t and sum 1 w t: the same sum in another order)
-    G[c, c] = 0.5 * (Cd + Ct)
-    G[s, s] = 0.5 * (Cd - Ct)
-    G[c, s] = 0.5 * (S[tot] - Sd)  # cos(j a) sin(k a) = (sin((j + k) a) - sin((j - k) a)) / 2
-    G[s, c] = G[c, s].T
-    return G
 
 
 class _SmoothFit:

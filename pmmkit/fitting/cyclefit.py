@@ -673,7 +673,7 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
              window: tuple[float, float], cycle_edges: np.ndarray,
              channels: Sequence[str] = ("y",), weights: np.ndarray | None = None,
              maxlags: int | None = None, what: str = "the fit", _gram: list | None = None,
-             overwrite_channels: bool = False) -> list[LinearFit]:
+             overwrite_channels: bool = False, grams=None) -> list[LinearFit]:
     """:func:`fit_linear` on a row-stacked problem (the layout the analysis builds directly).
 
     Parameters
@@ -686,6 +686,11 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
     overwrite_channels : bool
         The channel rows ``rows[p:]`` may be overwritten (by the residuals times the weights):
         for a caller that built them for this fit only, it saves a full-length temporary.
+    grams : callable, optional
+        ``grams(rows, w, bounds)``: the weighted Grams of the rows per cycle, as
+        :func:`~pmmkit.fitting._rows.slice_grams_t` (the default) computes them, for a caller
+        that knows a cheaper way (harmonic rows:
+        :func:`pmmkit.fitting.harmonics.harmonic_slice_grams`).
 
     Other parameters and the result are those of :func:`fit_linear`.
 
@@ -708,7 +713,7 @@ def fit_rows(t: np.ndarray, rows: np.ndarray, p: int, names: Sequence[str], *,
     edges = np.asarray(cycle_edges, dtype=float)
     slices = cycle_slices(t, edges)
     bounds = [sl.start for sl in slices] + [n]
-    Gs = slice_grams_t(rows, w, bounds)
+    Gs = (slice_grams_t if grams is None else grams)(rows, w, bounds)
     G = Gs.sum(axis=0)
     if _gram is not None:  # the caller reuses the whole-window Gram and the weights
         _gram += [G, w]

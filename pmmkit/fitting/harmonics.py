@@ -31,12 +31,13 @@ import numpy as np
 
 from pmmkit.errors import InputError
 from pmmkit.fitting._order import percentile_upper_bound
-from pmmkit.fitting._rows import matmul_cols, slice_grams_t
+from pmmkit.fitting._rows import _MNK, matmul_cols, slice_grams_t
 from pmmkit.fitting.cyclefit import LinearFit, _solve_gram, fit_rows, trapezoid_weights
 
 __all__ = ["Window", "HarmonicFit", "analysis_window", "harmonic_design", "harmonic_rows",
            "harmonic_names",
-           "fit_harmonics", "harmonic_coefficients", "DEFAULT_HARMONICS", "MIN_PERIODS"]
+           "fit_harmonics", "harmonic_coefficients", "harmonic_slice_grams", "DEFAULT_HARMONICS",
+           "MIN_PERIODS"]
 
 # Four harmonics by default: the 3rd carries the cubic terms (Yvvv, Yrrr), the 4th separates
 # Xvvvv from Xvv in the X channel of pure sway; more cost nothing but a few parameters.
@@ -269,6 +270,89 @@ def fill_harmonics(t: np.ndarray, omega: float, t0: float, cos_rows, sin_rows,
         so += tmp
 
 
+def harmonic_slice_grams(R: np.ndarray, w: np.ndarray, bounds, const: int, cos_rows,
+                         sin_rows) -> np.ndarray:
+    """:func:`~pmmkit.fitting._rows.slice_grams_t` of rows of which some are a constant and the
+    harmonics cos(k a), sin(k a), k = 1..K, of one phase a (any other rows: anything), with
+    the harmonic block from sums of the harmonics themselves.
+
+    The product of two harmonics is a sum of two harmonics (cos j a cos k a = (cos (j - k) a
+    + cos (j + k) a) / 2, ...), so the harmonic block needs only C_m = sum w cos(m a) and
+    S_m = sum w sin(m a) for m = 0..2K; those up to K are the rows times w, those above sums
+    of products with harmonic K (cos (K + i) a = cos K a cos i a - sin K a sin i a). Per
+    slice, one product of every row with the 3 + q weighted rows w, w cos K a, w sin K a and
+    w times each of the q other rows gives them all, and the other rows' entries: (3 + q) k
+    products per sample instead of k^2 (k rows). The rows are the harmonics to ~k eps
+    (:func:`fill_harmonics`), so these Grams are those of the rows to ~K eps of sum w.
+
+    Parameters
+    ----------
+    R : ndarray, shape (k, n)
+        Variables as rows.
+    w : ndarray, shape (n,)
+        Weights.
+    bounds : sequence of int
+        Slice bounds (as :func:`~pmmkit.fitting._rows.slice_grams_t`).
+    const : int
+        Row of ones.
+    cos_rows, sin_rows : sequence of int, length K >= 1
+        Rows of cos(k a) and sin(k a), k = 1..K.
+
+    Returns
+    -------
+    ndarray, shape (len(bounds) - 1, k, k)
+    """
+    k, n = R.shape
+    cos_rows, sin_rows = np.asarray(cos_rows), np.asarray(sin_rows)
+    K = cos_rows.size
+    harm = np.concatenate(([const], cos_rows, sin_rows))
+    other = np.setdiff1d(np.arange(k), harm)
+    q = other.size
+    cols = max(256, _MNK // max(k * (3 + q), 1))
+    S_ = len(bounds) - 1
+    P = np.zeros((S_, k, 3 + q))
+    buf = np.empty((3 + q, cols))
+    cK, sK = R[cos_rows[-1]], R[sin_rows[-1]]
+    for j in range(S_):
+        a, b = int(bounds[j]), int(bounds[j + 1])
+        acc = P[j]
+        for c in range(a, b, cols):
+            e = min(c + cols, b)
+            W = buf[:, :e - c]
+            W[0] = w[c:e]
+            np.multiply(cK[c:e], W[0], out=W[1])
+            np.multiply(sK[c:e], W[0], out=W[2])
+            for i, o in enumerate(other):
+                np.multiply(R[o, c:e], W[0], out=W[3 + i])
+            acc += R[:, c:e] @ W.T
+    C = np.empty((S_, 2 * K + 1))
+    Sm = np.empty((S_, 2 * K + 1))
+    C[:, 0], Sm[:, 0] = P[:, const, 0], 0.0
+    C[:, 1:K + 1], Sm[:, 1:K + 1] = P[:, cos_rows, 0], P[:, sin_rows, 0]
+    C[:, K + 1:] = P[:, cos_rows, 1] - P[:, sin_rows, 2]
+    Sm[:, K + 1:] = P[:, sin_rows, 1] + P[:, cos_rows, 2]
+    jj = np.arange(1, K + 1)
+    dif, tot = jj[:, None] - jj[None, :], jj[:, None] + jj[None, :]
+    Cd, Ct = C[:, np.abs(dif)], C[:, tot]
+    Sd = np.sign(dif) * Sm[:, np.abs(dif)]  # S_(j-k), odd in j - k
+    G = np.empty((S_, k, k))
+    G[:, :, other] = P[:, :, 3:]
+    G[:, other, :] = P[:, :, 3:].transpose(0, 2, 1)
+    # (an entry of two other rows is in P twice, sum w x y and sum w y x: one of them, twice)
+    G[:, other[:, None], other[None, :]] = P[:, other, 3:]
+    lower = np.tril_indices(q, -1)
+    G[:, other[lower[0]], other[lower[1]]] = G[:, other[lower[1]], other[lower[0]]]
+    G[:, const, const] = C[:, 0]
+    G[:, const, cos_rows] = G[:, cos_rows, const] = C[:, 1:K + 1]
+    G[:, const, sin_rows] = G[:, sin_rows, const] = Sm[:, 1:K + 1]
+    G[:, cos_rows[:, None], cos_rows[None, :]] = 0.5 * (Cd + Ct)
+    G[:, sin_rows[:, None], sin_rows[None, :]] = 0.5 * (Cd - Ct)
+    cs = 0.5 * (Sm[:, tot] - Sd)  # cos j a sin k a = (sin (j + k) a - sin (j - k) a) / 2
+    G[:, cos_rows[:, None], sin_rows[None, :]] = cs
+    G[:, sin_rows[:, None], cos_rows[None, :]] = cs.transpose(0, 2, 1)
+    return G
+
+
 class HarmonicFit(LinearFit):
     """Harmonic coefficients of one channel, with their standard errors.
 
@@ -419,7 +503,10 @@ def fit_harmonics(t: np.ndarray, y, omega: float, *, n_harmonics: int = DEFAULT_
     fits = fit_rows(tw, rows, p, names, window=(window.t_a, window.t_b),
                     cycle_edges=window.edges, channels=list(chans), maxlags=maxlags,
                     what=f"{pre}harmonic fit", _gram=_keep,
-                    overwrite_channels=True)
+                    overwrite_channels=True,
+                    grams=lambda R, w, bounds: harmonic_slice_grams(
+                        R, w, bounds, 0, range(1, 2 * n_harmonics, 2),
+                        range(2, 2 * n_harmonics + 1, 2)))
     if _keep is not None:
         _keep.append(rows[:p])
     out = {f.channel: HarmonicFit(f, omega=omega, n_harmonics=n_harmonics, t0=t0, extra=extra,

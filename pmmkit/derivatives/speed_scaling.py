@@ -52,7 +52,12 @@ def speed_exponent(name: str) -> int:
 
 def speed_ratio(motion, U: float) -> np.ndarray:
     """V/U = sqrt(u^2 + v^2)/U of a motion's samples (u, v in m/s, U the carriage speed)."""
-    out = np.hypot(np.asarray(motion.u, dtype=float), np.asarray(motion.v, dtype=float))
+    u, v = np.asarray(motion.u, dtype=float), np.asarray(motion.v, dtype=float)
+    # sqrt(u^2 + v^2), not hypot: glibc's hypot is ~5x dearer, and speeds neither overflow
+    # nor underflow when squared (the same to ~1 ulp)
+    out = np.multiply(u, u)
+    out += v * v
+    np.sqrt(out, out=out)
     out /= U  # (in place: one full-length array, not two)
     return out
 

@@ -90,16 +90,26 @@ def put_arrays(arrays, directory: str) -> tuple | None:
     Returns
     -------
     tuple or None
-        (path, [(offset, dtype, shape) per array]), small to pickle; None when the file
-        could not be written whole (e.g. the file system is full: a container's /dev/shm is
-        often 64 MB), the partial file removed.
+        (path, [(offset, dtype, shape) per array]), small to pickle; None when the file would
+        take more than half of the file system's free space (a container's /dev/shm is often
+        64 MB, and other programs use it too: the mapped file holds its space until the
+        arrays are freed) or could not be written whole, the partial file removed.
     """
     layout, off = [], 0
     for a in arrays:
         off = -(-off // _ALIGN) * _ALIGN
         layout.append((off, a.dtype.str, a.shape))
         off += a.nbytes
-    fd, path = tempfile.mkstemp(dir=directory, suffix=".arrays")
+    try:
+        st = os.statvfs(directory)
+        if off > st.f_bavail * st.f_frsize // 2:
+            return None
+    except (OSError, AttributeError):
+        return None
+    try:
+        fd, path = tempfile.mkstemp(dir=directory, suffix=".arrays")
+    except OSError:
+        return None
     try:
         with os.fdopen(fd, "wb", buffering=0) as f:
             for (o, _, _), a in zip(layout, arrays):
@@ -107,7 +117,9 @@ def put_arrays(arrays, directory: str) -> tuple | None:
                     continue
                 f.seek(o)
                 # (written, not mapped: a full tmpfs raises ENOSPC here instead of SIGBUS)
-                f.write(memoryview(np.ascontiguousarray(a)).cast("B"))
+                view = memoryview(np.ascontiguousarray(a)).cast("B")
+                while view:  # (a raw write may take part of the buffer)
+                    view = view[f.write(view):]
             if off > f.tell():
                 f.truncate(off)
     except OSError:

@@ -356,6 +356,20 @@ def test_put_and_take_arrays_round_trip(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_put_arrays_leaves_half_the_free_space(tmp_path, monkeypatch):
+    import numpy as np
+
+    import pmmkit._processes as P
+
+    class Vfs:  # 1 MB free
+        f_bavail, f_frsize = 256, 4096
+
+    monkeypatch.setattr(P.os, "statvfs", lambda d: Vfs)
+    assert P.put_arrays([np.zeros(60_000)], str(tmp_path)) is not None  # 0.48 MB
+    assert P.put_arrays([np.zeros(70_000)], str(tmp_path)) is None  # 0.56 MB
+    assert len(list(tmp_path.iterdir())) == 1
+
+
 def test_shared_directory_is_removed_and_absent_without_shm(tmp_path, monkeypatch):
     import pmmkit._processes as P
 

@@ -133,6 +133,7 @@ def test_a_worker_that_dies_is_replaced_by_this_process(campaign):
 
 def test_worker_count(monkeypatch):
     monkeypatch.delenv("PMMKIT_WORKERS", raising=False)
+    monkeypatch.setattr(A, "_others_running", lambda: None)  # (the load average decides)
     monkeypatch.setattr(A, "_usable_cores", lambda: 2)
     monkeypatch.setattr(A.os, "getloadavg", lambda: (0.2, 0.2, 0.2))
     assert A.analysis_workers(100, 10**7) == 2
@@ -381,3 +382,38 @@ def test_shared_directory_is_removed_and_absent_without_shm(tmp_path, monkeypatc
     monkeypatch.setattr(P, "SHM_ROOT", str(tmp_path / "missing"))
     with P.shared_directory() as d:
         assert d is None
+
+
+def test_idle_cores_count_the_tasks_running_now(monkeypatch, tmp_path):
+    # the other processes' running tasks now, not the last minute's load average: a command
+    # right after another sees the cores the ended one left free
+    loadavg = tmp_path / "loadavg"
+    monkeypatch.setattr(A, "_LOADAVG", str(loadavg))
+    monkeypatch.setattr(A.os, "getloadavg", lambda: (1.3, 1.1, 1.0))
+    monkeypatch.setattr(A, "_own_running", lambda: 1)
+    loadavg.write_text("1.30 1.10 1.00 1/245 9999\n")  # only this process runs
+    assert A._others_running() == 0.0 and A._idle_cores(2) == 2
+    loadavg.write_text("1.30 1.10 1.00 2/245 9999\n")  # one other task
+    assert A._idle_cores(2) == 1 and A._idle_cores(8) == 7
+    seq = iter(["0.1 0.1 0.1 1/9 1\n", "0.1 0.1 0.1 9/9 1\n", "0.1 0.1 0.1 1/9 1\n"])
+    monkeypatch.setattr(A, "open", lambda *a, **k: __import__("io").StringIO(next(seq)),
+                        raising=False)
+    assert A._others_running() == 0.0  # (a blip in one sample of three: the median)
+    monkeypatch.delattr(A, "open")
+    loadavg.unlink()  # no such file: the load average
+    assert A._others_running() is None and A._idle_cores(2) == 1
+
+
+def test_own_running_threads_are_not_other_jobs(monkeypatch, tmp_path):
+    # this process' threads in state R, read from each thread's stat (a command name may
+    # hold blanks and parentheses)
+    for tid, stat in (("11", "11 (python) R 1 2"), ("12", "12 (pool (a) b) S 1 2"),
+                      ("13", "13 (x) R 1"), ("14", "garbage")):
+        (tmp_path / tid).mkdir()
+        (tmp_path / tid / "stat").write_text(stat)
+    monkeypatch.setattr(A, "_TASKS", str(tmp_path))
+    assert A._own_running() == 2
+    monkeypatch.setattr(A, "_TASKS", str(tmp_path / "missing"))
+    assert A._own_running() == 1
+    monkeypatch.undo()
+    assert A._own_running() >= 1  # (this thread, reading)

@@ -90,10 +90,11 @@ def put_arrays(arrays, directory: str) -> tuple | None:
     Returns
     -------
     tuple or None
-        (path, [(offset, dtype, shape) per array]), small to pickle; None when the file would
-        take more than half of the file system's free space (a container's /dev/shm is often
-        64 MB, and other programs use it too: the mapped file holds its space until the
-        arrays are freed) or could not be written whole, the partial file removed.
+        (path, [(offset, dtype, shape) per array]), small to pickle; None when the file
+        would leave less than half of the file system free (a container's /dev/shm is often
+        64 MB, and other programs use it too: a mapped file holds its space until its arrays
+        are freed, so all the files of an analysis together stay below that bound) or could
+        not be written whole, the partial file removed.
     """
     layout, off = [], 0
     for a in arrays:
@@ -102,7 +103,7 @@ def put_arrays(arrays, directory: str) -> tuple | None:
         off += a.nbytes
     try:
         st = os.statvfs(directory)
-        if off > st.f_bavail * st.f_frsize // 2:
+        if st.f_bavail * st.f_frsize - off < st.f_blocks * st.f_frsize // 2:
             return None
     except (OSError, AttributeError):
         return None

@@ -38,6 +38,10 @@ def _children() -> list[int]:
     return out
 
 
+class _RoomyFs:
+    f_blocks, f_bavail, f_frsize = 1 << 30, 1 << 30, 4096
+
+
 def _tables(res):
     cov = res.covariance()
     return res.to_frame().to_csv(), cov.keys, cov.matrix.tobytes()
@@ -262,6 +266,7 @@ def test_joint_fit_rows_come_back_through_shared_memory(campaign, monkeypatch, t
     import pmmkit._processes as P
 
     monkeypatch.setattr(P, "SHM_ROOT", str(tmp_path))
+    monkeypatch.setattr(P.os, "statvfs", lambda d: _RoomyFs)  # (tmp_path: a disk)
     mapped = []
     real = A._RowsOnly.unshare
 
@@ -306,13 +311,14 @@ def test_a_full_shared_memory_leaves_the_rows_to_the_pipe(campaign, monkeypatch)
     assert P.put_arrays is not full
 
 
-def test_put_and_take_arrays_round_trip(tmp_path):
+def test_put_and_take_arrays_round_trip(tmp_path, monkeypatch):
     import errno
 
     import numpy as np
 
     import pmmkit._processes as P
 
+    monkeypatch.setattr(P.os, "statvfs", lambda d: _RoomyFs)  # (tmp_path: a disk)
     a = np.arange(12.0).reshape(3, 4)
     b = np.array([1, 2, 3], dtype=np.int32)
     c = np.empty((0, 5))
@@ -357,18 +363,20 @@ def test_put_and_take_arrays_round_trip(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_put_arrays_leaves_half_the_free_space(tmp_path, monkeypatch):
+def test_put_arrays_leave_half_the_file_system_free(tmp_path, monkeypatch):
     import numpy as np
 
     import pmmkit._processes as P
 
-    class Vfs:  # 1 MB free
-        f_bavail, f_frsize = 256, 4096
+    class Vfs:  # 2 MB, of which 1.5 MB free
+        f_blocks, f_bavail, f_frsize = 512, 384, 4096
 
     monkeypatch.setattr(P.os, "statvfs", lambda d: Vfs)
     assert P.put_arrays([np.zeros(60_000)], str(tmp_path)) is not None  # 0.48 MB
-    assert P.put_arrays([np.zeros(70_000)], str(tmp_path)) is None  # 0.56 MB
-    assert len(list(tmp_path.iterdir())) == 1
+    Vfs.f_bavail -= 118  # (what it took)
+    assert P.put_arrays([np.zeros(60_000)], str(tmp_path)) is None  # would leave < 1 MB
+    assert P.put_arrays([np.zeros(4_000)], str(tmp_path)) is not None  # 32 kB
+    assert len(list(tmp_path.iterdir())) == 2
 
 
 def test_shared_directory_is_removed_and_absent_without_shm(tmp_path, monkeypatch):

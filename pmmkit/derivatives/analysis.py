@@ -201,10 +201,10 @@ _usable_cores = usable_cores  # (a module name: the tests set the count)
 
 #: Where Linux tells the scheduling entities running now (the 4th field of /proc/loadavg)
 _LOADAVG = "/proc/loadavg"
-#: this process' threads (their state is the field after the command name in ``stat``)
-_TASKS = "/proc/self/task"
 #: samples of it, 3 ms apart, whose median counts the other jobs
 _RUNNING_SAMPLES = 3
+#: this process' threads (their state is the field after the command name in ``stat``)
+_TASKS = "/proc/self/task"
 
 
 def _idle_cores(cores: int) -> int:

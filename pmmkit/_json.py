@@ -27,10 +27,21 @@ def json_ready(obj):
     (``np.bool_`` included) Python values, Paths str, non-finite floats None. The one JSON
     helper of pmmkit: results, model files, indices and reports all go through it.
     """
+    # the exact builtin types first, by identity: a results file holds ~1e5-1e6 of them (a
+    # campaign's derivatives.json: 0.6 s in the isinstance chain below, 0.2 s this way)
+    t = type(obj)
+    if t is float:
+        return obj if math.isfinite(obj) else None
+    if t is str or t is int or t is bool or obj is None:
+        return obj
+    if t is dict:
+        return {str(k): json_ready(v) for k, v in obj.items()}
+    if t is list or t is tuple:
+        return _sequence(obj)
     if isinstance(obj, Mapping):
         return {str(k): json_ready(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
-        return [json_ready(v) for v in obj]
+        return _sequence(obj)
     if isinstance(obj, float):  # np.float64 too (a float subclass)
         return float(obj) if math.isfinite(obj) else None
     if isinstance(obj, Path):
@@ -40,7 +51,7 @@ def json_ready(obj):
     np = sys.modules.get("numpy")
     if np is not None:
         if isinstance(obj, np.ndarray):
-            return json_ready(obj.tolist())
+            return json_ready(obj.tolist())  # (Python values, nested lists)
         if isinstance(obj, np.floating):
             return float(obj) if math.isfinite(obj) else None
         if isinstance(obj, np.integer):
@@ -48,6 +59,22 @@ def json_ready(obj):
         if isinstance(obj, np.generic):  # np.bool_, np.str_ ...
             return json_ready(obj.item())
     return obj
+
+
+def _sequence(seq) -> list:
+    """:func:`json_ready` of the items of a list or tuple: floats and the other plain values
+    in the loop itself (one call per nested container, not per number)."""
+    out = []
+    append, isfinite = out.append, math.isfinite
+    for v in seq:
+        t = type(v)
+        if t is float:
+            append(v if isfinite(v) else None)
+        elif t is str or t is int or t is bool or v is None:
+            append(v)
+        else:
+            append(json_ready(v))
+    return out
 
 
 def read_json_object(path: str | Path, what: str) -> dict:

@@ -151,12 +151,28 @@ def _positive(text: str) -> float:
 
 def _run(args) -> int:
     # deferred (as in every command): 'pmmkit --help' must not pay for the analysis' imports
+    import threading
+
     from pmmkit._progress import STEP_COSTS
+    from pmmkit._provenance import run_info
     from pmmkit.campaign import load_campaign
-    from pmmkit.derivatives.driver import analyse_campaign
+    from pmmkit.derivatives.driver import analyse_campaign, campaign_inputs
     from pmmkit.outputs import atomic_directory
 
     campaign = load_campaign(args.campaign)
+    # the inputs' digests for derivatives.json (SHA-256, ~1.5 GB/s) on a thread while the
+    # records are read and analysed (hashlib lets go of the GIL), not after them: 0.4-0.5 s
+    # of a 600 MB campaign off the wait. A daemon thread: an input error exits at once.
+    digests: dict = {}
+
+    def digest_inputs():
+        try:
+            digests["run_info"] = run_info(campaign_inputs(campaign), base=campaign.base_dir)
+        except Exception:  # (made again when written, where an error is reported)  # noqa: BLE001
+            pass
+
+    hashing = threading.Thread(target=digest_inputs, name="pmmkit-digests", daemon=True)
+    hashing.start()
     overrides = {"harmonics": args.harmonics, "method": args.method,
                  "prefer_measured": False if args.nominal_motion else None,
                  "yaw_mechanism": args.yaw_mechanism, "third_harmonic": args.third_harmonic,
@@ -174,6 +190,9 @@ def _run(args) -> int:
         analysis = analyse_campaign(campaign, overrides=overrides, workers=args.workers,
                                     progress=lambda lab: progress(f"loaded {lab}",
                                                                   STEP_COSTS["run"]))
+        hashing.join()
+        # (empty if the thread failed: then made when written, as a library call makes it)
+        analysis.run_info = digests.get("run_info", {})
         with atomic_directory(args.out) as tmp:
             if args.verbose:
                 print("pmmkit: writing derivative tables and plots", file=sys.stderr, flush=True)

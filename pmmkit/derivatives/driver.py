@@ -200,11 +200,12 @@ class CampaignAnalysis:
 
     def _run_info(self) -> dict:
         """run_info, made once when first written: the inputs are hashed then, not during the
-        analysis (1 GB/s: it would add a third to the load time of a large CFD campaign)."""
+        analysis (1 GB/s: it would add a third to the load time of a large CFD campaign),
+        unless the caller made it meanwhile (``pmmkit analyze`` hashes on a thread while the
+        analysis runs: :func:`campaign_inputs`)."""
         if not self.run_info:
             c = self.campaign
-            self.run_info = run_info([c.path] + [r.file for r in c.runs]
-                                     + [t.file for t in c.tables], base=c.base_dir)
+            self.run_info = run_info(campaign_inputs(c), base=c.base_dir)
         return dict(self.run_info)
 
     def _encounter(self, U: float) -> float:
@@ -275,6 +276,13 @@ class CampaignAnalysis:
     def release(self) -> None:
         """Drop the records (memory) once files and plots are written."""
         self.records = {}
+
+
+def campaign_inputs(campaign: Campaign) -> list[Path]:
+    """The files a campaign's analysis reads (its TOML, the run records, the summary tables),
+    whose digests its ``run_info`` gives (:func:`pmmkit._provenance.run_info`)."""
+    return ([campaign.path] + [r.file for r in campaign.runs]
+            + [t.file for t in campaign.tables])
 
 
 def analyse_campaign(campaign: Campaign | str | Path, *, overrides: Mapping | None = None,

@@ -414,8 +414,6 @@ def analysis_child(toml: str, variant: str, repeat: str, workers: str = "1") -> 
     ``analyse_runs`` on them ``repeat`` times, with ``workers`` processes (1: the call without
     the argument, which old trees do not have). Printed as JSON: every wall time and CPU time
     (this process and its workers), s."""
-    import resource
-
     from pmmkit.campaign import load_campaign
     from pmmkit.derivatives import analyse_runs
 
@@ -423,10 +421,6 @@ def analysis_child(toml: str, variant: str, repeat: str, workers: str = "1") -> 
         from pmmkit.derivatives.driver import analysis_options
     except ImportError:
         from pmmkit.study import analysis_options
-
-    def cpu_all():
-        a, b = (resource.getrusage(w) for w in (resource.RUSAGE_SELF, resource.RUSAGE_CHILDREN))
-        return a.ru_utime + a.ru_stime + b.ru_utime + b.ru_stime
 
     warnings.simplefilter("ignore")
     camp = load_campaign(toml)
@@ -436,9 +430,9 @@ def analysis_child(toml: str, variant: str, repeat: str, workers: str = "1") -> 
         opts["workers"] = int(workers)
     times, cpu = [], []
     for _ in range(int(repeat)):
-        t0, c0 = time.perf_counter(), cpu_all()
+        t0, c0 = time.perf_counter(), _cpu_all()
         res = analyse_runs(pairs, camp.ship, camp.condition, **opts)
-        cpu.append(cpu_all() - c0)
+        cpu.append(_cpu_all() - c0)
         times.append(time.perf_counter() - t0)
         del res
     print(json.dumps({"times": times, "cpu": cpu}))

@@ -34,11 +34,7 @@ def json_ready(obj):
         return obj if math.isfinite(obj) else None
     if t is str or t is int or t is bool or obj is None:
         return obj
-    if t is dict:
-        return {str(k): json_ready(v) for k, v in obj.items()}
-    if t is list or t is tuple:
-        return _sequence(obj)
-    if isinstance(obj, Mapping):
+    if t is dict or isinstance(obj, Mapping):
         return {str(k): json_ready(v) for k, v in obj.items()}
     if isinstance(obj, (list, tuple)):
         return _sequence(obj)

@@ -1,8 +1,8 @@
 """What pmmkit's forked processes share (the analysis' worker processes,
 :mod:`pmmkit.derivatives.analysis`; the plot processes, :mod:`pmmkit.reporting.render` and
-:mod:`pmmkit.reporting.plot_process`): the cores this process may use, and the warnings of one
-process given again in another, where the caller's filters see them; and large arrays handed
-from a worker to its parent through shared memory instead of a pipe."""
+:mod:`pmmkit.reporting.plot_process`): the cores this process may use and those idle now, the
+warnings of one process given again in another, where the caller's filters see them, and large
+arrays handed from a worker to its parent through shared memory instead of a pipe."""
 
 from __future__ import annotations
 
@@ -12,12 +12,13 @@ import os
 import shutil
 import sys
 import tempfile
+import time
 import warnings
 
 import numpy as np
 
-__all__ = ["usable_cores", "caught_warnings", "reissue", "shared_directory", "put_arrays",
-           "take_arrays"]
+__all__ = ["usable_cores", "idle_cores", "caught_warnings", "reissue", "shared_directory",
+           "put_arrays", "take_arrays"]
 
 #: Where :func:`shared_directory` makes its directory: Linux's shared-memory file system (RAM;
 #: a file there is mapped, not copied, by the process that reads it)
@@ -32,6 +33,68 @@ def usable_cores() -> int:
         return len(os.sched_getaffinity(0))
     except (AttributeError, OSError):
         return os.cpu_count() or 1
+
+
+#: Where Linux tells the scheduling entities running now (the 4th field of /proc/loadavg)
+_LOADAVG = "/proc/loadavg"
+#: samples of it, 3 ms apart, whose median counts the other jobs
+_RUNNING_SAMPLES = 3
+#: this process' threads (their state is the field after the command name in ``stat``)
+_TASKS = "/proc/self/task"
+
+
+def idle_cores(cores: int) -> int:
+    """Cores not taken by other jobs now (all of them where the system does not tell).
+
+    Linux: the tasks running at this moment other than this process' own threads, the median
+    of a few samples over ~10 ms (:func:`_others_running`). The 1-minute load average, used
+    before and still where /proc is not, counts the jobs of the last minute: a ``pmmkit
+    analyze`` right after another (a script over campaigns, a benchmark) saw the one that had
+    just ended and stayed in one process for a minute (measured: load average 1.3 on an idle
+    2-core machine, so 1 worker).
+    """
+    others = _others_running()
+    if others is None:
+        try:
+            others = os.getloadavg()[0]
+        except (AttributeError, OSError):
+            return cores
+    return min(cores, max(1, int(cores - others + 0.5)))
+
+
+def _others_running() -> float | None:
+    """Runnable tasks of other processes now (median of :data:`_RUNNING_SAMPLES` samples,
+    ~3 ms apart, of /proc/loadavg less this process' running threads), or None without that
+    file."""
+    samples = []
+    for i in range(_RUNNING_SAMPLES):
+        try:
+            with open(_LOADAVG, encoding="ascii") as f:
+                running = int(f.read().split()[3].split("/")[0])
+        except (OSError, ValueError, IndexError):
+            return None
+        samples.append(max(0, running - _own_running()))
+        if i + 1 < _RUNNING_SAMPLES:
+            time.sleep(0.003)
+    samples.sort()
+    return float(samples[len(samples) // 2])
+
+
+def _own_running() -> int:
+    """This process' threads in the running state (R) now, this one at least."""
+    n = 0
+    try:
+        tasks = os.listdir(_TASKS)
+    except OSError:
+        return 1
+    for tid in tasks:
+        try:
+            with open(f"{_TASKS}/{tid}/stat", encoding="ascii", errors="replace") as f:
+                if f.read().rsplit(")", 1)[1].split()[0] == "R":
+                    n += 1
+        except (OSError, IndexError):
+            continue
+    return max(n, 1)
 
 
 def caught_warnings(caught) -> list[tuple]:

@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 
 from pmmkit.derivatives import analyse_runs
+import pmmkit._processes as P
 from pmmkit.derivatives import analysis as A
 from pmmkit.errors import InputError, PmmkitWarning
 
@@ -137,19 +138,19 @@ def test_a_worker_that_dies_is_replaced_by_this_process(campaign):
 
 def test_worker_count(monkeypatch):
     monkeypatch.delenv("PMMKIT_WORKERS", raising=False)
-    monkeypatch.setattr(A, "_others_running", lambda: None)  # (the load average decides)
+    monkeypatch.setattr(P, "_others_running", lambda: None)  # (the load average decides)
     monkeypatch.setattr(A, "_usable_cores", lambda: 2)
-    monkeypatch.setattr(A.os, "getloadavg", lambda: (0.2, 0.2, 0.2))
+    monkeypatch.setattr(P.os, "getloadavg", lambda: (0.2, 0.2, 0.2))
     assert A.analysis_workers(100, 10**7) == 2
     assert A.analysis_workers(100) == 2
     assert A.analysis_workers(2 * A.MIN_RUNS_PER_WORKER - 1, 10**7) == 1  # few runs
     assert A.analysis_workers(100, A.MIN_SAMPLES_FOR_WORKERS - 1) == 1  # little to fit
-    monkeypatch.setattr(A.os, "getloadavg", lambda: (1.1, 1.0, 1.0))
+    monkeypatch.setattr(P.os, "getloadavg", lambda: (1.1, 1.0, 1.0))
     assert A.analysis_workers(100, 10**7) == 1  # the other core busy
     monkeypatch.setattr(A, "_usable_cores", lambda: 8)
     assert A.analysis_workers(100, 10**7) == 7
     monkeypatch.setattr(A, "_usable_cores", lambda: 1)
-    monkeypatch.setattr(A.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
+    monkeypatch.setattr(P.os, "getloadavg", lambda: (0.0, 0.0, 0.0))
     assert A.analysis_workers(100, 10**7) == 1  # one core
     monkeypatch.setenv("PMMKIT_WORKERS", "3")
     assert A.analysis_workers(100) == 3
@@ -396,20 +397,20 @@ def test_idle_cores_count_the_tasks_running_now(monkeypatch, tmp_path):
     # the other processes' running tasks now, not the last minute's load average: a command
     # right after another sees the cores the ended one left free
     loadavg = tmp_path / "loadavg"
-    monkeypatch.setattr(A, "_LOADAVG", str(loadavg))
-    monkeypatch.setattr(A.os, "getloadavg", lambda: (1.3, 1.1, 1.0))
-    monkeypatch.setattr(A, "_own_running", lambda: 1)
+    monkeypatch.setattr(P, "_LOADAVG", str(loadavg))
+    monkeypatch.setattr(P.os, "getloadavg", lambda: (1.3, 1.1, 1.0))
+    monkeypatch.setattr(P, "_own_running", lambda: 1)
     loadavg.write_text("1.30 1.10 1.00 1/245 9999\n")  # only this process runs
-    assert A._others_running() == 0.0 and A._idle_cores(2) == 2
+    assert P._others_running() == 0.0 and P.idle_cores(2) == 2
     loadavg.write_text("1.30 1.10 1.00 2/245 9999\n")  # one other task
-    assert A._idle_cores(2) == 1 and A._idle_cores(8) == 7
+    assert P.idle_cores(2) == 1 and P.idle_cores(8) == 7
     seq = iter(["0.1 0.1 0.1 1/9 1\n", "0.1 0.1 0.1 9/9 1\n", "0.1 0.1 0.1 1/9 1\n"])
-    monkeypatch.setattr(A, "open", lambda *a, **k: __import__("io").StringIO(next(seq)),
+    monkeypatch.setattr(P, "open", lambda *a, **k: __import__("io").StringIO(next(seq)),
                         raising=False)
-    assert A._others_running() == 0.0  # (a blip in one sample of three: the median)
-    monkeypatch.delattr(A, "open")
+    assert P._others_running() == 0.0  # (a blip in one sample of three: the median)
+    monkeypatch.delattr(P, "open")
     loadavg.unlink()  # no such file: the load average
-    assert A._others_running() is None and A._idle_cores(2) == 1
+    assert P._others_running() is None and P.idle_cores(2) == 1
 
 
 def test_own_running_threads_are_not_other_jobs(monkeypatch, tmp_path):
@@ -419,9 +420,9 @@ def test_own_running_threads_are_not_other_jobs(monkeypatch, tmp_path):
                       ("13", "13 (x) R 1"), ("14", "garbage")):
         (tmp_path / tid).mkdir()
         (tmp_path / tid / "stat").write_text(stat)
-    monkeypatch.setattr(A, "_TASKS", str(tmp_path))
-    assert A._own_running() == 2
-    monkeypatch.setattr(A, "_TASKS", str(tmp_path / "missing"))
-    assert A._own_running() == 1
+    monkeypatch.setattr(P, "_TASKS", str(tmp_path))
+    assert P._own_running() == 2
+    monkeypatch.setattr(P, "_TASKS", str(tmp_path / "missing"))
+    assert P._own_running() == 1
     monkeypatch.undo()
-    assert A._own_running() >= 1  # (this thread, reading)
+    assert P._own_running() >= 1  # (this thread, reading)

@@ -12,7 +12,6 @@ import gc
 import multiprocessing
 import os
 import sys
-import time
 import warnings
 from collections.abc import Iterable, Sequence
 from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
@@ -20,8 +19,8 @@ from concurrent.futures import ProcessPoolExecutor, ThreadPoolExecutor
 import numpy as np
 
 from pmmkit._malloc import tune_allocator
-from pmmkit._processes import (caught_warnings, put_arrays, reissue, shared_directory,
-                               take_arrays, usable_cores)
+from pmmkit._processes import (caught_warnings, idle_cores, put_arrays, reissue,
+                               shared_directory, take_arrays, usable_cores)
 from pmmkit.campaign.file import Condition
 from pmmkit.captive.kinematics import KINDS, PERIODIC_KINDS, motion_channels_present
 from pmmkit.conventions import parse_name
@@ -199,68 +198,6 @@ def _fork_is_safe() -> bool:
 _usable_cores = usable_cores  # (a module name: the tests set the count)
 
 
-#: Where Linux tells the scheduling entities running now (the 4th field of /proc/loadavg)
-_LOADAVG = "/proc/loadavg"
-#: samples of it, 3 ms apart, whose median counts the other jobs
-_RUNNING_SAMPLES = 3
-#: this process' threads (their state is the field after the command name in ``stat``)
-_TASKS = "/proc/self/task"
-
-
-def _idle_cores(cores: int) -> int:
-    """Cores not taken by other jobs now (all of them where the system does not tell).
-
-    Linux: the tasks running at this moment other than this process' own threads, the median
-    of a few samples over ~10 ms (:func:`_others_running`). The 1-minute load average, used
-    before and still where /proc is not, counts the jobs of the last minute: a ``pmmkit
-    analyze`` right after another (a script over campaigns, a benchmark) saw the one that had
-    just ended and stayed in one process for a minute (measured: load average 1.3 on an idle
-    2-core machine, so 1 worker).
-    """
-    others = _others_running()
-    if others is None:
-        try:
-            others = os.getloadavg()[0]
-        except (AttributeError, OSError):
-            return cores
-    return min(cores, max(1, int(cores - others + 0.5)))
-
-
-def _others_running() -> float | None:
-    """Runnable tasks of other processes now (median of :data:`_RUNNING_SAMPLES` samples,
-    ~3 ms apart, of /proc/loadavg less this process' running threads), or None without that
-    file."""
-    samples = []
-    for i in range(_RUNNING_SAMPLES):
-        try:
-            with open(_LOADAVG, encoding="ascii") as f:
-                running = int(f.read().split()[3].split("/")[0])
-        except (OSError, ValueError, IndexError):
-            return None
-        samples.append(max(0, running - _own_running()))
-        if i + 1 < _RUNNING_SAMPLES:
-            time.sleep(0.003)
-    samples.sort()
-    return float(samples[len(samples) // 2])
-
-
-def _own_running() -> int:
-    """This process' threads in the running state (R) now, this one at least."""
-    n = 0
-    try:
-        tasks = os.listdir(_TASKS)
-    except OSError:
-        return 1
-    for tid in tasks:
-        try:
-            with open(f"{_TASKS}/{tid}/stat", encoding="ascii", errors="replace") as f:
-                if f.read().rsplit(")", 1)[1].split()[0] == "R":
-                    n += 1
-        except (OSError, IndexError):
-            continue
-    return max(n, 1)
-
-
 def workers_from_env() -> int | None:
     """The worker count the environment variable ``PMMKIT_WORKERS`` sets: None when it is
     unset or ``auto``.
@@ -298,8 +235,9 @@ def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) ->
     int
         The environment variable ``PMMKIT_WORKERS`` when it is an integer (``1``: no worker
         processes), else (unset or ``auto``) one worker per idle core (the usable cores less
-        the other processes' tasks running now, :func:`_idle_cores`) when there are at least
-        :data:`MIN_RUNS_PER_WORKER` runs per worker and :data:`MIN_SAMPLES_FOR_WORKERS`
+        the other processes' tasks running now, :func:`pmmkit._processes.idle_cores`) when
+        there are at least :data:`MIN_RUNS_PER_WORKER` runs per worker and
+        :data:`MIN_SAMPLES_FOR_WORKERS`
         samples, else 1. Always 1 where processes cannot be forked (Windows, macOS).
 
     Raises
@@ -317,7 +255,7 @@ def analysis_workers(n_runs: int | None = None, n_samples: int | None = None) ->
         if n > 1:
             # the second core pays only when it is free: on a busy machine two workers and
             # the other jobs share the cores (measured: 1.1-1.4x the serial wall time)
-            n = min(n, _idle_cores(cores))
+            n = min(n, idle_cores(cores))
     if n_runs is not None:
         n = min(n, n_runs)
     return max(1, n) if _fork_is_safe() else 1
